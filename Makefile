@@ -32,7 +32,7 @@ TEST_SRC := $(sort $(wildcard tests/unit/test_*.c))
 TEST_OBJ := $(TEST_SRC:%.c=$(BUILD)/%.o) $(BUILD)/tests/run_tests.o
 HDRS     := $(wildcard include/gearqual/*.h) $(shell find src -name '*.h')
 
-.PHONY: all test slurm-test report bench asan valgrind fuzz deps clean check-deps calibrate-check FORCE
+.PHONY: all test slurm-test report bench asan valgrind fuzz deps clean check-deps calibrate-check uq-campaign FORCE
 all: gearqual
 
 $(DEPS_OK): scripts/deps.sh
@@ -110,8 +110,14 @@ bench: $(BUILD)/gearqual
 # priors must write the committed model.ini (4 significant digits) at a cost no
 # higher than the committed one. Minutes of CPU, so not part of `make test`.
 CALIB_CASE ?= reference/xiao2018
+UQ_CASE ?= reference/xiao2018
 calibrate-check: $(BUILD)/gearqual
 	@GEARQUAL=$(BUILD)/gearqual scripts/calibrate_check.sh $(CALIB_CASE)
+
+# the posterior sampling campaign of the flagship (u_input of every prediction): plan, run on
+# every core, merge, copy reference/xiao2018/u_input.ini (minutes of CPU; not part of make test)
+uq-campaign: $(BUILD)/gearqual
+	@GEARQUAL=$(BUILD)/gearqual scripts/uq_campaign.sh $(UQ_CASE)
 
 asan:
 	@$(MAKE) --no-print-directory BUILD=build-asan OPT=-O1 SAN="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined" build-asan/run_tests

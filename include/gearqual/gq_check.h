@@ -93,9 +93,40 @@ typedef struct gq_check {
     ** the check has no numeric comparison. */
     double E, u_input, u_num, u_D, u_val;
     int u_missing;
+    /* Where u_input and u_num came from: the results key of a first-order or
+    ** numerical estimate, "campaign: N posterior draws (u_input.ini)",
+    ** "stale: ..." or "absent: ..." (then the component is missing). */
+    char u_input_src[160], u_num_src[160];
+    /* The campaign's sampled u_input of this check (NaN when none or stale)
+    ** and its number of draws, also where a first-order u_input is used. */
+    double u_input_sampled;
+    int u_input_draws;
 } gq_check;
 
 enum { GQ_U_INPUT = 1, GQ_U_NUM = 2 };
+
+/* A posterior sampling campaign (CASE/u_input.ini, written by `gearqual
+** study merge` of a sampling = posterior study): the sample standard
+** deviation of each check's computed value over draws of the calibrated
+** parameters. Used only while fresh: its model_sha256 is the SHA-256 of the
+** case's current model.ini. */
+typedef struct gq_uq_campaign {
+    int fresh;
+    char study[64];
+    char model_sha256[65];     /* as recorded */
+    char current_sha256[65];   /* of the case's model.ini now */
+    int planned, ok;
+    int n;
+    char (*id)[GQ_KEY_LEN];
+    double *sd;
+    int *draws;
+} gq_uq_campaign;
+
+/* Parse u_input.ini (strict: unknown sections or keys, a missing or
+** malformed value, an id without its [draws] entry are GQ_EINPUT naming file,
+** line and key). current_sha256: of the case's model.ini. */
+int gq_uq_campaign_parse(gq_ini *ini, const char *current_sha256, gq_uq_campaign **out, gq_error *err);
+void gq_uq_campaign_free(gq_uq_campaign *c);
 
 typedef struct gq_checks {
     int n, cap;
@@ -148,6 +179,13 @@ void gq_expected_free(gq_expected *x);
 int gq_check_run(const gq_expected *x, const gq_results *res, const char *only,
                  gq_checks **out, gq_error *err);
 void gq_checks_free(gq_checks *c);
+
+/* The campaign's input uncertainty into the checks (camp may be NULL: no
+** u_input.ini): a check without a first-order u_input takes the sampled one
+** when the campaign is fresh; a stale campaign leaves u_input missing and says
+** so in u_input_src; every check with E and no u_input says where it is
+** absent. u_val and u_missing are recomputed. */
+void gq_check_apply_campaign(gq_checks *k, const gq_uq_campaign *camp);
 
 const char *gq_verdict_name(int v);
 

@@ -275,6 +275,8 @@ typedef struct gq_ls_static_stage {
     long npos;                          /* positions swept */
     double revs;                        /* carrier revolutions swept */
     double omega_max;                   /* max over planets and positions */
+    double omega_max_half;              /* the same over every other position (half the resolution):
+                                        ** the step-halving estimate of the sweep's discretisation */
     double omega_min;
     double planet_max[GQ_MAX_PLANETS];  /* max over positions per planet */
     double planet_min[GQ_MAX_PLANETS];

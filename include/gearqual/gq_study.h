@@ -37,12 +37,12 @@
 #include "gq_ini.h"
 #include "gq_results.h"
 
-#define GQ_STUDY_MAX_PARAMS 16
+#define GQ_STUDY_MAX_PARAMS 64
 #define GQ_STUDY_MAX_VALUES 1024
 #define GQ_STUDY_MAX_RUNS 100000
 #define GQ_STUDY_MAX_COLLECT 64
 
-enum { GQ_SAMPLING_GRID = 0, GQ_SAMPLING_LIST, GQ_SAMPLING_RANDOM };
+enum { GQ_SAMPLING_GRID = 0, GQ_SAMPLING_LIST, GQ_SAMPLING_RANDOM, GQ_SAMPLING_POSTERIOR };
 enum { GQ_DIST_UNIFORM = 0, GQ_DIST_NORMAL, GQ_DIST_LOGNORMAL };
 enum { GQ_STUDY_CHECKS_BASE = 0, GQ_STUDY_CHECKS_NONE };
 
@@ -62,6 +62,7 @@ typedef struct gq_study_collect {
     char name[64];         /* column name in the merged table */
     char key[GQ_KEY_LEN];  /* results key */
     int row, col;          /* 0-based element */
+    int check;             /* 1: "check:ID", the computed value of the run's check ID (key = ID) */
     int line;
 } gq_study_collect;
 
@@ -79,6 +80,11 @@ typedef struct gq_study {
     gq_study_param p[GQ_STUDY_MAX_PARAMS];
     int nc;
     gq_study_collect q[GQ_STUDY_MAX_COLLECT];
+    /* sampling = posterior: bound by gq_study_bind_posterior from the base
+    ** case's model.ini (p[] = its calibrated parameters, SI); NULL before */
+    struct gq_calib_spec *post;   /* the base's calibration spec (values = the calibrated point) */
+    double *post_mu;              /* np: ln p at the calibrated point */
+    double *post_L;               /* np x np row-major: lower Cholesky factor of the posterior covariance of ln p */
 } gq_study;
 
 typedef struct gq_study_plan {
@@ -94,8 +100,18 @@ typedef struct gq_study_plan {
 int gq_study_parse(gq_ini *ini, gq_study **out, gq_error *err);
 void gq_study_free(gq_study *s);
 
+/* sampling = posterior: bind the study to the base case's model.ini (held
+** in base_ini, read by the caller): its [calibration.*] parameters become the
+** study's parameters and its [calibration_posterior] covariance C of ln p the
+** law of the draws, ln p = ln p_cal + L z (C = L L^T, z standard normal from
+** xoshiro stream i), values rounded to 10 digits. Errors: GQ_EINPUT (no
+** [calibration], no posterior, C not positive definite, more than
+** GQ_STUDY_MAX_PARAMS parameters), GQ_ENOMEM. No-op for other samplings. */
+int gq_study_bind_posterior(gq_study *s, gq_ini *base_ini, gq_error *err);
+
 /* Expand into runs: grid (cartesian product, the last parameter varying
-** fastest), list (the i-th value of every parameter), random (samples draws).
+** fastest), list (the i-th value of every parameter), random (samples draws),
+** posterior (samples draws of the bound posterior; GQ_EINPUT when unbound).
 ** Errors: GQ_EINPUT (more than GQ_STUDY_MAX_RUNS runs), GQ_ENOMEM. */
 int gq_study_expand(const gq_study *s, gq_study_plan **out, gq_error *err);
 void gq_study_plan_free(gq_study_plan *p);
@@ -112,12 +128,19 @@ void gq_study_shard_range(const gq_study *s, const gq_study_plan *p, int k, int 
 int gq_study_model_text(const char *base_text, const gq_study *s, const gq_study_plan *p, int run,
                         const char *provenance, char **out, gq_error *err);
 
-/* The collected quantity q of a run's results: element (row, col) of key.
+/* The collected quantity q of a run's results: element (row, col) of key
+** (for a "check:ID" collect, gq_study_extract_check).
 ** GQ_EINPUT (with the key) when the key is absent, text, or the element out
 ** of range. */
 int gq_study_extract(const gq_results *r, const gq_study_collect *q, double *out, gq_error *err);
+/* "check:ID": the computed value of the run's check ID and its unit (unit_out
+** may be NULL). GQ_EINPUT when the run has no such check or it has no finite
+** computed value. */
+struct gq_checks;
+int gq_study_extract_check(const struct gq_checks *k, const gq_study_collect *q, double *out, char *unit_out,
+                           size_t unit_n, gq_error *err);
 
-/* Parse a collect expression "key", "key[i]" or "key[i,j]" (1-based) into q
+/* Parse a collect expression "key", "key[i]", "key[i,j]" (1-based) or "check:ID" into q
 ** (name untouched). GQ_EINPUT on a malformed expression (message only). */
 int gq_study_parse_collect(const char *expr, gq_study_collect *q, gq_error *err);
 

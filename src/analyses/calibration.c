@@ -32,6 +32,11 @@
 **                              central differences of K, M (first order; the
 **                              frequencies are smooth in p away from crossings)
 **   calibration.u_num.modal.frequencies_hz  n_dof x 1 Hz: from each eigenpair's residual
+**   calibration.u_num.modal.shapes_unit  n_dof x 1 rad: the numerical error angle of each mode
+**                              shape (of its repeated-root group's span), theta_j <= ||r_j|| / gap_j,
+**                              r_j the eigenpair's residual in the M^-1 norm, gap_j the distance
+**                              of lambda_j to the nearest eigenvalue outside its group (Davis and
+**                              Kahan 1970; Parlett 1998, thm. 11.7.1 for the pencil)
 ** The check engine takes "<quantity>.u_input" and "<quantity>.u_num" (written
 ** by the analysis that owns <quantity>) or, as here, "calibration.u_input.<quantity>"
 ** and "calibration.u_num.<quantity>" (every analysis writes under its own prefix)
@@ -46,6 +51,7 @@
 
 #include "gq_analysis.h"
 #include "gq_calibrate.h"
+#include "gq_modal.h"
 
 /* The spec, and the case's model.ini (valid for the run: the pipeline frees it
 ** after the analyses) for the frequency sensitivities. */
@@ -88,7 +94,7 @@ static int append_line(char **txt, size_t *len, const char *s)
 
 /* Posterior, identifiability and the input uncertainty of the frequencies
 ** (see the header comment). */
-static int posterior_results(const gq_case *c, const calib_cfg *cf, gq_results *res, gq_error *err)
+static int posterior_results(const gq_case *c, const gq_model *m, const calib_cfg *cf, gq_results *res, gq_error *err)
 {
     const gq_calib_spec *sp = &cf->sp;
     int n = sp->n, rc = GQ_OK;
@@ -189,6 +195,30 @@ static int posterior_results(const gq_case *c, const calib_cfg *cf, gq_results *
                              "numerical uncertainty of each natural frequency, from its eigenpair's residual",
                              nd, 1, un, NULL, NULL, err)))
         goto done;
+    /* shape angles: ||r|| = |d lambda| = 2 lambda u_f / f (the bound the frequencies use), the gap to
+    ** the nearest eigenvalue outside the repeated-root group (GQ_REPEAT_RTOL, as the pairing); the angle
+    ** in the M norm bounds the Euclidean one of shapes_unit to the factor sqrt(max m_ii / min m_ii) */
+    double mmax = 0.0, mmin = INFINITY;
+    for (int a = 0; m && a < m->ndof; a++) {
+        double mii = m->M[(size_t)a * m->ndof + a];
+        if (mii > 0) { mmax = fmax(mmax, mii); mmin = fmin(mmin, mii); }
+    }
+    double kappa = mmax > 0 && isfinite(mmin) ? sqrt(mmax / mmin) : 1.0;
+    for (int j = 0; j < nd; j++) {
+        double lj = 4.0 * GQ_PI * GQ_PI * f[j] * f[j], r = f[j] > 0 ? 2.0 * lj * un[j] / f[j] : NAN;
+        double gap = INFINITY;
+        for (int q = 0; q < nd; q++) {
+            if (fabs(f[q] - f[j]) <= GQ_REPEAT_RTOL * fmax(fmax(f[q], f[j]), 1.0)) continue;
+            double d = fabs(4.0 * GQ_PI * GQ_PI * f[q] * f[q] - lj);
+            if (d < gap) gap = d;
+        }
+        uin[j] = isfinite(r) && gap > 0 && isfinite(gap) ? fmin(kappa * r / gap, GQ_PI / 2) : NAN;
+    }
+    if ((rc = gq_results_put(res, "calibration.u_num.modal.shapes_unit", "rad",
+                             "numerical error angle of each mode shape (of its repeated-root group's span): "
+                             "eigenpair residual over the gap to the nearest other eigenvalue",
+                             nd, 1, uin, NULL, NULL, err)))
+        goto done;
     goto done;
 nomem:
     rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
@@ -213,7 +243,6 @@ done:
 static int calib_run(const gq_case *c, const gq_model *m, const void *cfgv, gq_results *res,
                      gq_error *err)
 {
-    (void)m;
     const calib_cfg *cf = cfgv;
     const gq_calib_spec *sp = cf ? &cf->sp : NULL;
     if (!sp || !sp->present) return GQ_OK;
@@ -268,7 +297,7 @@ static int calib_run(const gq_case *c, const gq_model *m, const void *cfgv, gq_r
     if (keys && (rc = gq_results_put_text(res, "calibration.keys", keys, err))) goto done;
     if (units && (rc = gq_results_put_text(res, "calibration.units", units, err))) goto done;
     if (basis && (rc = gq_results_put_text(res, "calibration.basis", basis, err))) goto done;
-    if (sp->has_cov && n > 0 && (rc = posterior_results(c, cf, res, err))) goto done;
+    if (sp->has_cov && n > 0 && (rc = posterior_results(c, m, cf, res, err))) goto done;
     goto done;
 nomem:
     rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");

@@ -11,7 +11,8 @@
 ** of the position; Omega_i = N W_spi r_s / T_s (eq. 31 with 3 -> N).
 ** Also the supports of the load-sharing model shared with the dynamic
 ** analysis (gq_ls_support_matrix) and the worst-phase bound the Monte Carlo
-** uses. Pure: no I/O.
+** uses. Numerical uncertainty of s_J_max (loadshare_static.u_num.sJ_max):
+** the position sweep by step halving and the solve's round-off. Pure: no I/O.
 */
 #include <lapacke.h>
 #include <nlopt.h>
@@ -433,6 +434,7 @@ int gq_ls_static_sweep(const gq_case *c, const gq_model *m, const gq_ls_static *
     st->ncurve = ncurve;
     gq_errors_phasors(&cfg->errors, m, k, D);
     st->omega_max = -INFINITY;
+    st->omega_max_half = -INFINITY;
     st->omega_min = INFINITY;
     for (int i = 0; i < np; i++) {
         st->planet_max[i] = -INFINITY;
@@ -450,6 +452,7 @@ int gq_ls_static_sweep(const gq_case *c, const gq_model *m, const gq_ls_static *
         for (int i = 0; i < np; i++) {
             sum += W[a0 + i] * rs;
             if (om[i] > st->planet_max[i]) st->planet_max[i] = om[i];
+            if (p % 2 == 0 && om[i] > st->omega_max_half) st->omega_max_half = om[i];
             if (om[i] < st->planet_min[i]) st->planet_min[i] = om[i];
             double d = fabs(W[a0 + np + i] - W[a0 + i]) / wmean;
             if (d > st->ring_sun_rel) st->ring_sun_rel = d;
@@ -1008,6 +1011,17 @@ static int st_run(const gq_case *c, const gq_model *m, const void *cfgv, gq_resu
         if ((rc = gq_results_put_vector(res, key, "-", np, st.planet_max, err))) break;
         snprintf(key, sizeof key, "loadshare_static.s%d_planet_min", j + 1);
         if ((rc = gq_results_put_vector(res, key, "-", np, st.planet_min, err))) break;
+        /* u_num of s_J_max: the sweep's discretisation by step halving (the maximum over every
+        ** other position against all: the grid's error at h is about a third of that difference
+        ** for a smooth peak, so the difference is conservative) and the solve's round-off (the
+        ** torque balance, exact in exact arithmetic), in quadrature */
+        double dh = st.omega_max - st.omega_max_half, rt = st.omega_max * st.torque_balance_rel;
+        snprintf(key, sizeof key, "loadshare_static.u_num.s%d_max", j + 1);
+        if ((rc = gq_results_put(res, key, "-",
+                                 "numerical uncertainty of s_J_max: step halving of the carrier positions and the "
+                                 "torque balance's round-off, in quadrature",
+                                 1, 1, (double[]){ sqrt(dh * dh + rt * rt) }, NULL, NULL, err)))
+            break;
         if ((rc = put(res, j, "max", "-", st.omega_max, err)) ||
             (rc = put(res, j, "min", "-", st.omega_min, err)) ||
             (rc = put(res, j, "bound", "-", st.bound, err)) ||

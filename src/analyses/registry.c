@@ -82,7 +82,8 @@ static const char *const K_SWEEP[] = {
     "envelope_central", "envelope_s[0-9]", "f_inst_end_hz", "grid_steps", "history_s[0-9]",
     "input_envelope", "lti.peaks", "lti.rhs_evals", "lti.samples", "lti.steps", "peak_max_m", "phase",
     "planet_lateral_spread_max", "planet_spread", "planet_spread_max", "setup", "solver_envelope_dev",
-    "?crosscheck_windows", "?crosscheck_simulated_s", "?sweeps_compared", "?sweeps_envelope", "?crosscheck", NULL
+    "?crosscheck_windows", "?crosscheck_simulated_s", "?sweeps_compared", "?sweeps_envelope", "?crosscheck",
+    "?u_num.central_cross_ratio_max", "?u_num.planet_lateral_spread_max", NULL
 };
 static const char *const K_RANDOM[] = {
     "central_cross_ratio_max", "central_xy", "damping", "frf_direct_vs_modal_max_rel_dev", "grid_points",
@@ -100,7 +101,7 @@ static const char *const K_LOADSHARE_STATIC[] = {
     /* phase intervals and reachable sets of the coefficients (families) */
     "s[0-9]_*_phase_interval", "s[0-9]_*_phase_interval_argmin", "s[0-9]_*_phase_interval_argmax",
     "s[0-9]_*_reachable", "s[0-9]_*_reachable_argmin", "s[0-9]_*_reachable_argmax",
-    "s[0-9]_interval_evaluations", "torque_calibration", NULL
+    "s[0-9]_interval_evaluations", "torque_calibration", "u_num.s[0-9]_max", NULL
 };
 static const char *const K_LOADSHARE_DYNAMIC[] = {
     "model_choice", "not_applicable", "rhs_evaluations", "s[0-9]_cycles", "s[0-9]_max",

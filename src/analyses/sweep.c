@@ -28,7 +28,9 @@
 **   (conclusion: the central members' cross response is negligible),
 **   sweep.planet_spread, sweep.planet_spread_max (conclusion: the planets of a
 **   stage respond alike), sweep.peak_max_m, sweep.duration_s, sweep.f_inst_end_hz,
-**   sweep.grid_steps, texts sweep.phase, sweep.damping, sweep.setup.
+**   sweep.grid_steps, texts sweep.phase, sweep.damping, sweep.setup;
+**   sweep.u_num.central_cross_ratio_max, sweep.u_num.planet_lateral_spread_max: the claims'
+**   numerical uncertainty (grid step halving on the LTI path, ARKODE against LTI).
 */
 #include <math.h>
 #include <stdio.h>
@@ -565,6 +567,60 @@ done:
     return rc;
 }
 
+
+/* The two claims' quantities (central x/y peak ratio, planets' lateral spread) of a set of peaks. */
+static int claims_of(const gq_model *m, int dir, const double *peak, double *ratio, double *lateral, gq_error *err)
+{
+    gq_results *scratch = gq_results_alloc();
+    if (!scratch) return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
+    double spread;
+    int rc = gq_transport_central_table(m, dir, peak, "sweep.tmp_central", "m", scratch, ratio, err);
+    if (!rc) rc = gq_transport_planet_spread(m, peak, "sweep.tmp_spread", "m", scratch, &spread, lateral, err);
+    gq_results_free(scratch);
+    return rc;
+}
+
+/* Numerical uncertainty of the claims' quantities (sweep.u_num.central_cross_ratio_max,
+** sweep.u_num.planet_lateral_spread_max), when the LTI path runs: the sampling grid by step
+** halving (the LTI path again at twice the samples per cycle; its difference from the case's
+** grid is conservative for the grid's error) and, when ARKODE runs too, the solvers' difference
+** on the same stretch (ARKODE against the LTI path over the cross-check windows or the whole
+** sweep), in quadrature. */
+static int publish_claims_u_num(const gq_model *m, const sweep_cfg *cfg, const gq_sweep_grid *g, gq_lti *lti,
+                                const gq_sweep_out *ol, const gq_sweep_out *oa, const gq_sweep_out *oref,
+                                gq_results *res, gq_error *err)
+{
+    (void)g;
+    if (!ol || !lti) return GQ_OK;
+    int n = m->ndof, rc = GQ_OK;
+    gq_sweep_grid *g2 = NULL;
+    gq_sweep_out *o2 = NULL;
+    double r1, l1, r2, l2, ra = NAN, la = NAN, rl = NAN, ll = NAN;
+    if ((rc = claims_of(m, cfg->dir, ol->peak_m, &r1, &l1, err))) return rc;
+    if ((rc = gq_sweep_grid_build(&cfg->prof, 2.0 * cfg->spc, &g2, err))) return rc;
+    o2 = gq_sweep_out_alloc(n, cfg->bins, cfg->prof.t_end_s, err);
+    if (!o2) { rc = err ? err->code : GQ_ENOMEM; goto done; }
+    if ((rc = gq_sweep_run_lti(&cfg->prof, g2, lti, o2, err))) goto done;
+    if ((rc = claims_of(m, cfg->dir, o2->peak_m, &r2, &l2, err))) goto done;
+    if (oa && oref) {
+        if ((rc = claims_of(m, cfg->dir, oa->peak_m, &ra, &la, err))) goto done;
+        if ((rc = claims_of(m, cfg->dir, oref->peak_m, &rl, &ll, err))) goto done;
+    }
+    {
+        double dr = isfinite(ra) ? ra - rl : 0.0, dl = isfinite(la) ? la - ll : 0.0;
+        double ur = sqrt((r2 - r1) * (r2 - r1) + dr * dr), ul = sqrt((l2 - l1) * (l2 - l1) + dl * dl);
+        const char *how = oa ? "step halving of the sampling grid (LTI path) and ARKODE against the LTI path, in quadrature"
+                             : "step halving of the sampling grid (LTI path)";
+        if ((rc = gq_results_put(res, "sweep.u_num.central_cross_ratio_max", "-", how, 1, 1, &ur, NULL, NULL, err)) ||
+            (rc = gq_results_put(res, "sweep.u_num.planet_lateral_spread_max", "-", how, 1, 1, &ul, NULL, NULL, err)))
+            goto done;
+    }
+done:
+    gq_sweep_out_free(o2);
+    gq_sweep_grid_free(g2);
+    return rc;
+}
+
 static int sweep_run(const gq_case *c, const gq_model *m, const void *cfgv, gq_results *res,
                      gq_error *err)
 {
@@ -639,6 +695,7 @@ static int sweep_run(const gq_case *c, const gq_model *m, const void *cfgv, gq_r
             (rc = gq_results_put_scalar(res, "sweep.arkode_vs_lti_max_rel_dev", "-", dmax, err)))
             goto done;
     }
+    if ((rc = publish_claims_u_num(m, cfg, g, lti, ol, oa, oref, res, err))) goto done;
     double ratio, spread, lateral;
     for (int q = 0; q < n; q++) amp[q] = prim->peak_m[q];
     if ((rc = gq_transport_central_table(m, cfg->dir, amp, "sweep.central_xy", "m", res, &ratio, err)) ||

@@ -66,28 +66,49 @@ static gq_check *push(gq_checks *k, const gq_expected_entry *x, const char *id)
     c->role = x->role;
     c->line = x->line;
     c->verdict = GQ_VERDICT_ERROR;
-    c->E = c->u_input = c->u_num = c->u_D = c->u_val = NAN;
+    c->E = c->u_input = c->u_num = c->u_D = c->u_val = c->u_input_sampled = NAN;
     c->u_missing = GQ_U_INPUT | GQ_U_NUM;
     return c;
 }
 
-/* Element (row, col) of the companion result "<quantity>.<what>" (u_input,
-** u_num), or "calibration.<what>.<quantity>", when it exists with the
-** quantity's dimensions; NaN otherwise. */
+/* Element (row, col) of the companion result of `quantity` ("<analysis>.<name>")
+** for `what` (u_input, u_num), when it exists with the quantity's dimensions;
+** NaN otherwise. Looked up in this order (every analysis writes under its own
+** prefix): "<quantity>.<what>", "<analysis>.<what>.<name>",
+** "<analysis>.<what>.<quantity>", "calibration.<what>.<quantity>" (the
+** calibration analysis propagates the posterior). The key found goes to src. */
 static double companion(const gq_results *res, const char *quantity, const char *what, int nrow,
-                        int ncol, int row, int col)
+                        int ncol, int row, int col, char *src, size_t nsrc)
 {
-    char key[GQ_KEY_LEN + 32];
-    snprintf(key, sizeof key, "%s.%s", quantity, what);
-    const gq_value *u = gq_results_get(res, key);
-    if (!u) {   /* propagated by the calibration analysis, under its own prefix */
-        snprintf(key, sizeof key, "calibration.%s.%s", what, quantity);
-        u = gq_results_get(res, key);
+    char key[4][GQ_KEY_LEN + 64];
+    const char *dot = strchr(quantity, '.');
+    int an = dot ? (int)(dot - quantity) : 0;
+    snprintf(key[0], sizeof key[0], "%s.%s", quantity, what);
+    snprintf(key[1], sizeof key[1], "%.*s.%s.%s", an, quantity, what, dot ? dot + 1 : quantity);
+    snprintf(key[2], sizeof key[2], "%.*s.%s.%s", an, quantity, what, quantity);
+    snprintf(key[3], sizeof key[3], "calibration.%s.%s", what, quantity);
+    for (int t = 0; t < 4; t++) {
+        if (t > 0 && t < 3 && !dot) continue;
+        const gq_value *u = gq_results_get(res, key[t]);
+        if (!u || !u->data || u->nrow != nrow || u->ncol != ncol || row < 0 || col < 0 || row >= nrow ||
+            col >= ncol)
+            continue;
+        double v = u->data[(size_t)row * (size_t)ncol + (size_t)col];
+        if (!isfinite(v)) continue;
+        if (src) snprintf(src, nsrc, "%s%.140s", t == 3 && !strcmp(what, "u_input") ? "first order: " : "", key[t]);
+        return v;
     }
-    if (!u || !u->data || u->nrow != nrow || u->ncol != ncol || row < 0 || col < 0 || row >= nrow ||
-        col >= ncol)
-        return NAN;
-    return u->data[(size_t)row * (size_t)ncol + (size_t)col];
+    return NAN;
+}
+
+/* u_val over the components known; u_missing says which are not. */
+static void combine(gq_check *c)
+{
+    c->u_missing = (isfinite(c->u_input) ? 0 : GQ_U_INPUT) | (isfinite(c->u_num) ? 0 : GQ_U_NUM);
+    double v = isfinite(c->u_D) ? c->u_D * c->u_D : 0.0;
+    if (isfinite(c->u_input)) v += c->u_input * c->u_input;
+    if (isfinite(c->u_num)) v += c->u_num * c->u_num;
+    c->u_val = isfinite(c->E) ? sqrt(v) : NAN;
 }
 
 /* ASME V&V 20-2009 (sec. 1-5): E = S - D and u_val = sqrt(u_num^2 + u_input^2
@@ -99,11 +120,47 @@ static void uncertainty(gq_check *c, double S, double D, double u_d, double u_in
     c->u_D = u_d;
     c->u_input = u_in;
     c->u_num = u_nm;
-    c->u_missing = (isfinite(u_in) ? 0 : GQ_U_INPUT) | (isfinite(u_nm) ? 0 : GQ_U_NUM);
-    double v = isfinite(u_d) ? u_d * u_d : 0.0;
-    if (isfinite(u_in)) v += u_in * u_in;
-    if (isfinite(u_nm)) v += u_nm * u_nm;
-    c->u_val = isfinite(c->E) ? sqrt(v) : NAN;
+    combine(c);
+}
+
+/* The companions of (quantity, element) into c, with their sources. */
+static void uncertainty_of(gq_check *c, const gq_results *res, const char *quantity, double S, double D,
+                           double u_d, int nrow, int ncol, int row, int col)
+{
+    double ui = companion(res, quantity, "u_input", nrow, ncol, row, col, c->u_input_src, sizeof c->u_input_src);
+    double un = companion(res, quantity, "u_num", nrow, ncol, row, col, c->u_num_src, sizeof c->u_num_src);
+    uncertainty(c, S, D, u_d, ui, un);
+}
+
+void gq_check_apply_campaign(gq_checks *k, const gq_uq_campaign *camp)
+{
+    for (int i = 0; k && i < k->n; i++) {
+        gq_check *c = &k->c[i];
+        if (!isfinite(c->E)) continue;
+        int at = -1;
+        for (int j = 0; camp && j < camp->n && at < 0; j++)
+            if (!strcmp(camp->id[j], c->id)) at = j;
+        if (at >= 0 && camp->fresh) {
+            c->u_input_sampled = camp->sd[at];
+            c->u_input_draws = camp->draws[at];
+            if (!isfinite(c->u_input)) {
+                c->u_input = camp->sd[at];
+                snprintf(c->u_input_src, sizeof c->u_input_src,
+                         "campaign: %d posterior draws of study %s (u_input.ini)", camp->draws[at], camp->study);
+            }
+        } else if (at >= 0 && !isfinite(c->u_input)) {
+            snprintf(c->u_input_src, sizeof c->u_input_src,
+                     "stale: u_input.ini was sampled for model.ini %.12s, the case's is %.12s "
+                     "(regenerate: make uq-campaign)", camp->model_sha256, camp->current_sha256);
+        } else if (!isfinite(c->u_input)) {
+            snprintf(c->u_input_src, sizeof c->u_input_src, "%s",
+                     camp ? "absent: not in the case's u_input.ini campaign"
+                          : "absent: no first-order estimate, no u_input.ini campaign");
+        }
+        if (!isfinite(c->u_num) && !c->u_num_src[0])
+            snprintf(c->u_num_src, sizeof c->u_num_src, "absent: the analysis publishes no numerical estimate");
+        combine(c);
+    }
 }
 
 static void note(gq_check *c, const char *fmt, ...)
@@ -339,9 +396,8 @@ static int run_scalar(const gq_expected_entry *x, const gq_results *res, gq_chec
     if (!isnan(x->excess_over)) compare_excess(c, x->values[0], cv, x->excess_over, x->rel_tol,
                                                x->abs_tol);
     else compare(c, x->values[0], cv, x->rel_tol, x->abs_tol, 0);
-    uncertainty(c, c->computed, x->values[0], x->u_ref ? x->u_ref[0] : NAN,
-                companion(res, x->quantity, "u_input", v->nrow, v->ncol, row, col),
-                companion(res, x->quantity, "u_num", v->nrow, v->ncol, row, col));
+    uncertainty_of(c, res, x->quantity, c->computed, x->values[0], x->u_ref ? x->u_ref[0] : NAN, v->nrow,
+                   v->ncol, row, col);
     if (x->row >= 0 || x->col >= 0) note(c, "element (%d, %d) of %d x %d", row + 1, col + 1,
                                          v->nrow, v->ncol);
     else reachable(c, res);
@@ -454,9 +510,8 @@ static int run_freqset(const gq_expected_entry *x, const gq_results *res, gq_che
             const gq_value *fv = gq_results_get(res, x->quantity);
             int nr = fv ? fv->nrow : 0, ncl = fv ? fv->ncol : 0;
             int r = ncl == 1 ? j : 0, cl = ncl == 1 ? 0 : j;
-            uncertainty(c, fc[j], x->values[i], x->u_ref ? x->u_ref[i] : NAN,
-                        companion(res, x->quantity, "u_input", nr, ncl, r, cl),
-                        companion(res, x->quantity, "u_num", nr, ncl, r, cl));
+            uncertainty_of(c, res, x->quantity, fc[j], x->values[i], x->u_ref ? x->u_ref[i] : NAN, nr, ncl, r,
+                           cl);
         }
         char gs[64];
         gq_check_group_str(&p.cgroup[i], gs, sizeof gs);
@@ -702,9 +757,18 @@ static int run_mac(const gq_expected_entry *x, const gq_results *res, gq_checks 
             aa += x->values[i] * x->values[i];
         }
         double ud = aa > 0 ? 2.0 * sqrt(fmax(mac * (1.0 - mac), 0.0)) * sqrt(e2 / aa) : NAN;
-        /* u_input and u_num of a MAC are not published by any analysis (a shape's
-        ** sensitivity would need the reference shape): left out, flagged */
-        uncertainty(c, mac, 1.0, ud, NAN, NAN);
+        /* u_num: a computed shape off by the angle theta (its eigenpair's bound,
+        ** published by the calibration analysis) moves the MAC = cos^2 by at most
+        ** 2 sqrt(MAC (1 - MAC)) theta + theta^2. u_input: the posterior campaign's
+        ** (gq_check_apply_campaign); a first-order one would need the reference shape. */
+        double un = NAN;
+        const gq_value *th = gq_results_get(res, "calibration.u_num.modal.shapes_unit");
+        if (th && th->data && th->ncol == 1 && m >= 0 && m < th->nrow && isfinite(th->data[m])) {
+            double t = th->data[m];
+            un = 2.0 * sqrt(fmax(mac * (1.0 - mac), 0.0)) * t + t * t;
+            snprintf(c->u_num_src, sizeof c->u_num_src, "calibration.u_num.modal.shapes_unit (mode %d)", m + 1);
+        }
+        uncertainty(c, mac, 1.0, ud, NAN, un);
     }
     return GQ_OK;
 }

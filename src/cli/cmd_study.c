@@ -174,6 +174,15 @@ static int study_dir_open(const char *dir, study_dir *d, gq_error *err)
         return gq_error_set(err, GQ_EINPUT, path, 0, NULL, "not a planned study folder (run `gearqual study plan STUDY -o %s` first)", d->dir);
     int rc = gq_ini_read(path, &d->ini, err);
     if (!rc) rc = gq_study_parse(d->ini, &d->s, err);
+    if (!rc && d->s->sampling == GQ_SAMPLING_POSTERIOR) {
+        /* the posterior as planned: plan kept the base's model.ini beside the plan */
+        char bp[P_MAX];
+        gq_sfmt(bp, sizeof bp, "%s/base_model.ini", d->dir);
+        gq_ini *bi = NULL;
+        rc = gq_ini_read(bp, &bi, err);
+        if (!rc) rc = gq_study_bind_posterior(d->s, bi, err);
+        gq_ini_free(bi);
+    }
     if (!rc) rc = gq_study_expand(d->s, &d->p, err);
     if (!rc) rc = gq_io_sha256_file(path, d->sha, err);
     if (rc) study_dir_free(d);
@@ -234,7 +243,7 @@ static void state_of(const study_dir *d, int i, run_state *r)
 
 /* ----------------------------------------------------------------- plan */
 
-static const char *const SAMPLING[] = { "grid", "list", "random" };
+static const char *const SAMPLING[] = { "grid", "list", "random", "posterior" };
 static const char *const DIST[] = { "uniform", "normal", "lognormal" };
 
 /* What the pipeline's read stage checks, without running an analysis: the
@@ -279,7 +288,7 @@ static json_t *plan_json(const gq_study *s, const gq_study_plan *p, const char *
     json_object_set_new(j, "base", json_string(s->base));
     json_object_set_new(j, "analyses", json_string(s->only));
     json_object_set_new(j, "sampling", json_string(SAMPLING[s->sampling]));
-    if (s->sampling == GQ_SAMPLING_RANDOM) {
+    if (s->sampling == GQ_SAMPLING_RANDOM || s->sampling == GQ_SAMPLING_POSTERIOR) {
         char sd[32];
         gq_sfmt(sd, sizeof sd, "%llu", (unsigned long long)s->seed);
         json_object_set_new(j, "seed", json_string(sd));
@@ -293,7 +302,11 @@ static json_t *plan_json(const gq_study *s, const gq_study_plan *p, const char *
         char key[200];
         gq_sfmt(key, sizeof key, "%s.%s", s->p[k].section, s->p[k].key);
         json_object_set_new(o, "key", json_string(key));
-        if (s->sampling == GQ_SAMPLING_RANDOM) {
+        if (s->sampling == GQ_SAMPLING_POSTERIOR) {
+            json_object_set_new(o, "distribution", json_string("posterior of ln p (joint, [calibration_posterior])"));
+            json_object_set_new(o, "calibrated", json_real(s->p[k].mean));
+            json_object_set_new(o, "sigma_ln", json_real(s->p[k].sd));
+        } else if (s->sampling == GQ_SAMPLING_RANDOM) {
             json_object_set_new(o, "distribution", json_string(DIST[s->p[k].dist]));
             json_object_set_new(o, "min", json_real(s->p[k].lo));
             json_object_set_new(o, "max", json_real(s->p[k].hi));
@@ -367,7 +380,6 @@ static int cmd_plan(int argc, char **argv)
     char staging[P_MAX] = "";
     int rc = gq_ini_read(study, &ini, &err);
     if (!rc) rc = gq_study_parse(ini, &s, &err);
-    if (!rc) rc = gq_study_expand(s, &p, &err);
     char sha[65] = "";
     if (!rc) rc = gq_io_sha256_file(study, sha, &err);
     if (rc) goto done;
@@ -386,6 +398,14 @@ static int cmd_plan(int argc, char **argv)
                           "cannot read the base case's model.ini (%s): %s", path, strerror(errno));
         goto done;
     }
+    if (s->sampling == GQ_SAMPLING_POSTERIOR) {   /* the law of the draws is the base's posterior */
+        gq_ini *bi = NULL;
+        rc = gq_ini_read(path, &bi, &err);
+        if (!rc) rc = gq_study_bind_posterior(s, bi, &err);
+        gq_ini_free(bi);
+        if (rc) goto done;
+    }
+    if ((rc = gq_study_expand(s, &p, &err))) goto done;
     if (s->checks == GQ_STUDY_CHECKS_BASE) {
         gq_sfmt(path, sizeof path, "%s/expected.ini", base);
         base_expected = slurp(path, NULL);
@@ -423,7 +443,7 @@ static int cmd_plan(int argc, char **argv)
                          "Planned by `gearqual study plan` (gearqual %s): study %s, run %s = sample %d of %d\n"
                          "study file sha256 %s, base case %s, sampling %s",
                          GQ_VERSION, s->name, p->name[i], i + 1, p->n, sha, s->base, SAMPLING[s->sampling]);
-        if (s->sampling == GQ_SAMPLING_RANDOM && l > 0 && l < (int)sizeof prov)
+        if ((s->sampling == GQ_SAMPLING_RANDOM || s->sampling == GQ_SAMPLING_POSTERIOR) && l > 0 && l < (int)sizeof prov)
             l += snprintf(prov + l, sizeof prov - (size_t)l, ", seed %llu", (unsigned long long)s->seed);
         for (int k = 0; k < s->np && l > 0 && l < (int)sizeof prov; k++)
             l += snprintf(prov + l, sizeof prov - (size_t)l, "\n%s: %s.%s = %.10g", s->p[k].name, s->p[k].section,
@@ -456,6 +476,10 @@ static int cmd_plan(int argc, char **argv)
     if (rc) goto done;
     gq_sfmt(path, sizeof path, "%s/study.ini", staging);
     if ((rc = write_text(path, study_text, &err))) goto done;
+    if (s->sampling == GQ_SAMPLING_POSTERIOR) {   /* the posterior as planned, for the executors and the merge */
+        gq_sfmt(path, sizeof path, "%s/base_model.ini", staging);
+        if ((rc = write_text(path, base_model, &err))) goto done;
+    }
     gq_sfmt(path, sizeof path, "%s/plan.json", staging);
     if ((rc = dump_json(j, path, &err))) goto done;
     {
@@ -486,8 +510,8 @@ static int cmd_plan(int argc, char **argv)
         remove_tree(b);
         if (rename(a, b) != 0) rc = gq_error_set(&err, GQ_EIO, b, 0, NULL, "cannot move into place: %s", strerror(errno));
     }
-    static const char *const top[] = { "study.ini", "plan.csv", "plan.json" };
-    for (int t = 0; t < 3 && !rc; t++) {
+    static const char *const top[] = { "base_model.ini", "study.ini", "plan.csv", "plan.json" };
+    for (int t = s->sampling == GQ_SAMPLING_POSTERIOR ? 0 : 1; t < 4 && !rc; t++) {
         char a[P_MAX], b[P_MAX];
         gq_sfmt(a, sizeof a, "%s/%s", staging, top[t]);
         gq_sfmt(b, sizeof b, "%s/%s", out, top[t]);
@@ -1073,11 +1097,17 @@ static int cmd_merge(int argc, char **argv)
                 for (int c = 0; c < s->nc; c++) {
                     gq_error e3;
                     gq_error_clear(&e3);
-                    if (gq_study_extract(rs->res, &s->q[c], &q[(size_t)i * s->nc + c], &e3)) {
+                    char cu[32] = "";
+                    int xr = s->q[c].check
+                                 ? gq_study_extract_check(rs->checks, &s->q[c], &q[(size_t)i * s->nc + c], cu, sizeof cu, &e3)
+                                 : gq_study_extract(rs->res, &s->q[c], &q[(size_t)i * s->nc + c], &e3);
+                    if (xr) {
                         if (state[i] == ST_OK)
                             gq_sfmt(msg[i], sizeof msg[i], "run %s: collect.%s: %s", d.p->name[i], s->q[c].name, e3.msg);
                         state[i] = ST_NOQUANTITY;
                         q[(size_t)i * s->nc + c] = NAN;
+                    } else if (!unit[c][0] && s->q[c].check) {
+                        gq_sfmt(unit[c], sizeof unit[c], "%s", cu);
                     } else if (!unit[c][0]) {
                         const gq_value *v = gq_results_get(rs->res, s->q[c].key);
                         gq_sfmt(unit[c], sizeof unit[c], "%s", v && v->unit[0] ? v->unit : "-");
@@ -1092,7 +1122,12 @@ static int cmd_merge(int argc, char **argv)
     double *col = malloc((size_t)n * sizeof *col);
     if (!col) { rc = gq_error_set(&err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); goto done; }
     for (int c = 0; c < s->nc; c++) {
-        for (int i = 0; i < n; i++) col[i] = state[i] == ST_OK ? q[(size_t)i * s->nc + c] : NAN;
+        /* a posterior campaign keeps every value a run produced: a draw where one analysis fails
+        ** (a parameter combination the model does not admit) still gives the others, and u_input.ini
+        ** says per check how many draws gave a value */
+        for (int i = 0; i < n; i++)
+            col[i] = state[i] == ST_OK || (s->sampling == GQ_SAMPLING_POSTERIOR && state[i] == ST_NOQUANTITY)
+                         ? q[(size_t)i * s->nc + c] : NAN;
         gq_study_stats_compute(col, n, &st[c]);
     }
     free(col);
@@ -1139,6 +1174,31 @@ static int cmd_merge(int argc, char **argv)
         fprintf(f, ",%s\n", t->argmax >= 0 ? d.p->name[t->argmax] : "");
     }
     if ((rc = gq_io_commit_tmp(f, tmp, path, &err))) goto done;
+    /* a posterior campaign: the checks' input uncertainty as a case file (u_input.ini, docs/case-format.md) */
+    if (s->sampling == GQ_SAMPLING_POSTERIOR) {
+        char bsha[65] = "", bpath[P_MAX];
+        gq_sfmt(bpath, sizeof bpath, "%s/base_model.ini", d.dir);
+        if ((rc = gq_io_sha256_file(bpath, bsha, &err))) goto done;
+        gq_sfmt(path, sizeof path, "%s/u_input.ini", out);
+        if (!(f = gq_io_open_tmp(path, tmp, sizeof tmp, &err))) { rc = err.code; goto done; }
+        fprintf(f, "; Input uncertainty of checks of case %s from a campaign of draws of its calibrated\n"
+                   "; parameters' posterior: the sample standard deviation of each check's computed value\n"
+                   "; over the runs (docs/case-format.md, \"u_input.ini\"). Written by `gearqual study merge`\n"
+                   "; (gearqual %s); do not edit. A run uses it only while the case's model.ini is the\n"
+                   "; one the draws were made from (model_sha256); otherwise it reports it stale.\n\n",
+                s->base, GQ_VERSION);
+        fprintf(f, "[campaign]\nstudy = %s\nstudy_sha256 = %s\nmodel_sha256 = %s\nseed = %llu\nplanned = %d\n"
+                   "ok = %d\ncomplete = %d\n\n[u_input]\n",
+                s->name, d.sha, bsha, (unsigned long long)s->seed, n, cnt[ST_OK], complete);
+        for (int c = 0; c < s->nc; c++)
+            if (s->q[c].check && st[c].n >= 2)
+                fprintf(f, "%s = %.6g ; %s, %d draws, mean %.8g, min %.8g, max %.8g\n", s->q[c].key, st[c].sd,
+                        unit[c][0] ? unit[c] : "-", st[c].n, st[c].mean, st[c].min, st[c].max);
+        fprintf(f, "\n[draws]\n");
+        for (int c = 0; c < s->nc; c++)
+            if (s->q[c].check && st[c].n >= 2) fprintf(f, "%s = %d\n", s->q[c].key, st[c].n);
+        if ((rc = gq_io_commit_tmp(f, tmp, path, &err))) goto done;
+    }
     /* timings (the one file that differs between executors) */
     gq_sfmt(path, sizeof path, "%s/timings.csv", out);
     if (!(f = gq_io_open_tmp(path, tmp, sizeof tmp, &err))) { rc = err.code; goto done; }

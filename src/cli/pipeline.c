@@ -154,7 +154,8 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     memset(sum, 0, sizeof *sum);
     double t_all = gq_wall_s(), t0;
     gq_run_info *info = calloc(1, sizeof *info);
-    gq_ini *ini = NULL, *xini = NULL, *fini = NULL, *tini = NULL;
+    gq_ini *ini = NULL, *xini = NULL, *fini = NULL, *tini = NULL, *uini = NULL;
+    gq_uq_campaign *camp = NULL;         /* CASE/u_input.ini, optional (posterior campaign) */
     gq_review *review = NULL;
     gq_case *c = NULL;
     gq_model *m = NULL;
@@ -208,6 +209,14 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
             if ((rc = gq_analysis_validate(gq_analyses[a], ini, cfg[a], x, err))) goto done;
         if ((rc = read_optional_ini(o->case_dir, "findings.ini", &fini, err))) goto done;
         if ((rc = read_optional_ini(o->case_dir, "traceability.ini", &tini, err))) goto done;
+        /* the posterior campaign's u_input, guarded by the digest of the model.ini it sampled */
+        if ((rc = read_optional_ini(o->case_dir, "u_input.ini", &uini, err))) goto done;
+        if (uini) {
+            char msha[65] = "";
+            snprintf(path, sizeof path, "%s/model.ini", o->case_dir);
+            if ((rc = gq_io_sha256_file(path, msha, err))) goto done;
+            if ((rc = gq_uq_campaign_parse(uini, msha, &camp, err))) goto done;
+        }
     }
     /* requirements (qualification): optional; validated before any analysis runs */
     snprintf(path, sizeof path, "%s/requirements.ini", o->case_dir);
@@ -306,6 +315,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     /* ---- checks */
     t0 = gq_wall_s();
     if ((rc = gq_check_run(x, res, (o->only && o->only[0]) ? o->only : NULL, &k, err))) goto done;
+    gq_check_apply_campaign(k, camp);
     if ((rc = gq_review_apply(review, k, err))) goto done;
     k->review = review;
     sum->n_checks = k->n;
@@ -396,6 +406,8 @@ done:
     gq_ini_free(xini);
     gq_ini_free(fini);
     gq_ini_free(tini);
+    gq_ini_free(uini);
+    gq_uq_campaign_free(camp);
     gq_review_free(review);
     free(info);
     return rc;

@@ -7,7 +7,8 @@
 **       <testcase classname="<case>.<analysis>" name="<check id>" time="0">
 **         <failure type="FAIL|ERROR" message="one line">details</failure>
 **         <skipped message="..."/>
-**         <properties><property name="E|u_val|u_input|u_num|u_D" value=".."/></properties>
+**         <properties><property name="E|u_val|u_input|u_num|u_D" value=".."/>
+**                     <property name="u_input_source|u_num_source" value="key, campaign, stale, absent"/></properties>
 **         <system-out>reference, computed, deviation, tolerance, source, note</system-out>
 **
 ** FAIL and ERROR checks both carry <failure> (its type says which), so
@@ -178,6 +179,13 @@ int gq_io_write_junit_req(const char *path, const gq_case *cs, const gq_checks *
                 char b[32];
                 num(b, sizeof b, pv[q]);
                 fprintf(f, "        <property name=\"%s\" value=\"%s\"/>\n", pn[q], b);
+            }
+            const char *sn[2] = { "u_input_source", "u_num_source" };
+            const char *sv[2] = { c->u_input_src, c->u_num_src };
+            for (int q = 0; q < 2; q++) {
+                fprintf(f, "        <property name=\"%s\" value=\"", sn[q]);
+                xml(f, sv[q], 1);
+                fputs("\"/>\n", f);
             }
             fputs("      </properties>\n", f);
         }

@@ -239,6 +239,12 @@ static json_t *check_json(jb *b, const gq_check *c)
     set(b, o, "u_input", jnum(b, c->u_input));
     set(b, o, "u_num", jnum(b, c->u_num));
     set(b, o, "u_D", jnum(b, c->u_D));
+    if (isfinite(c->E)) {   /* where u_input and u_num came from */
+        set(b, o, "u_input_source", jstr(b, c->u_input_src));
+        set(b, o, "u_num_source", jstr(b, c->u_num_src));
+        set(b, o, "u_input_sampled", jnum(b, c->u_input_sampled));
+        set(b, o, "u_input_draws", chk(b, json_integer(c->u_input_draws)));
+    }
     {
         json_t *ms = chk(b, json_array());
         if (isfinite(c->E) && (c->u_missing & GQ_U_INPUT)) append(b, ms, jstr(b, "u_input"));

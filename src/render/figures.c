@@ -850,6 +850,78 @@ static int fig_reachable(figctx *x)
     return rc;
 }
 
+/* ------------------------------------------------------------ validation uncertainty */
+
+/* The check's tolerance in the unit of E (0 when it has none): the deviation
+** is proportional to E for scalar and frequency checks; a MAC's band is
+** E >= min_mac - 1. */
+static double tol_in_E(const gq_check *c)
+{
+    if (!strcmp(c->kind, "mac")) return 1.0 - c->tolerance;
+    if (!strcmp(c->kind, "subspace") || !gq_isfinite(c->deviation) || !gq_isfinite(c->tolerance)) return 0.0;
+    if (c->deviation != 0.0) return fabs(c->E * c->tolerance / c->deviation);
+    return gq_isfinite(c->reference) && c->reference != 0.0 && strncmp(c->tol_desc, "abs", 3)
+               ? fabs(c->tolerance * c->reference) : c->tolerance;
+}
+
+/* E with its +-2 u_val bar per prediction, both over the check's tolerance,
+** against the band +-1 (ASME V&V 20 read beside the verdict). */
+static int fig_uncertainty(figctx *x)
+{
+    if (!x->k) return 0;
+    int n = 0;
+    for (int i = 0; i < x->k->n; i++) {
+        const gq_check *c = &x->k->c[i];
+        n += c->role == GQ_ROLE_PREDICTION && gq_isfinite(c->E) && gq_isfinite(c->u_val) && tol_in_E(c) > 0;
+    }
+    if (n == 0) return 0;
+    double *xs = malloc((size_t)n * 6 * sizeof *xs);
+    if (!xs) { free(xs); return gq_error_set(x->err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); }
+    double *y = xs + n, *lo = y + n, *hi = lo + n, *xl = hi + n, *yl = xl + n;
+    int m = 0, nl = 0;
+    char first_id[GQ_KEY_LEN] = "", last_id[GQ_KEY_LEN] = "";
+    for (int i = 0; i < x->k->n; i++) {
+        const gq_check *c = &x->k->c[i];
+        double t = tol_in_E(c);
+        if (!(c->role == GQ_ROLE_PREDICTION && gq_isfinite(c->E) && gq_isfinite(c->u_val) && t > 0)) continue;
+        xs[m] = m + 1;
+        y[m] = c->E / t;
+        lo[m] = (c->E - 2.0 * c->u_val) / t;
+        hi[m] = (c->E + 2.0 * c->u_val) / t;
+        if (c->u_missing) { xl[nl] = m + 1; yl[nl] = y[m]; nl++; }
+        if (!m) gq_sfmt(first_id, sizeof first_id, "%s", c->id);
+        gq_sfmt(last_id, sizeof last_id, "%s", c->id);
+        m++;
+    }
+    gq_plot *p = gq_plot_alloc(1, 1, FIG_W_IN, 3.4);
+    if (!p) { free(xs); return gq_error_set(x->err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); }
+    gq_plot_labels(p, NULL, "prediction (row of the uncertainty table)", "E / tolerance [-]");
+    gq_plot_integer_xticks(p, 1);
+    gq_plot_xlim(p, 0.5, m + 0.5);
+    double band[3] = { 0.70, 0.86, 0.70 };
+    gq_plot_style sb = gq_plot_style_marker(0, GQ_MARK_CIRCLE, 1);
+    gq_plot_style sm = gq_plot_style_marker(5, GQ_MARK_CIRCLE, 0);
+    sm.marker_size_pt = 9;
+    int rc = gq_plot_hband(p, -1.0, 1.0, "tolerance band", band);
+    if (!rc) rc = gq_plot_errorbars(p, m, xs, y, lo, hi, "E +- 2 u_val", &sb);
+    if (!rc && nl) rc = gq_plot_line(p, nl, xl, yl, "u_val a lower bound (a component missing)", &sm);
+    if (!rc) rc = gq_plot_hline(p, 0.0, NULL, NULL);
+    gq_plot_legend(p, GQ_LEGEND_AUTO);
+    if (rc) { gq_plot_free(p); free(xs); return gq_error_set(x->err, rc, NULL, 0, NULL, "uncertainty figure"); }
+    char *full = malloc(9000);
+    if (!full) { gq_plot_free(p); free(xs); return gq_error_set(x->err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); }
+    gq_sfmt(full, 9000, "Comparison error E = S - D of each independent prediction with its bar of +-2 u_val (ASME V&V "
+            "20-2009), both over the check's tolerance in E's unit, against the tolerance band +-1 (a MAC: its lower "
+            "edge only). A bar that misses the band: the known uncertainties cannot make it pass. Open circles: u_val "
+            "a lower bound. Numbered as the rows of the table of the validation uncertainty (%d predictions: 1 = %s, "
+            "%d = %s).", m, first_id, m, last_id);
+    rc = save_plot(x, p, "validation_uncertainty", "summary", full, FIG_W_IN, 3.4);
+    gq_plot_free(p);
+    free(full);
+    free(xs);
+    return rc;
+}
+
 /* ------------------------------------------------------------ 3-D mode shapes (fig. 9) */
 
 /* Modes a mac/subspace check names: argmax of its MAC rows, or the note's
@@ -1466,6 +1538,7 @@ int gq_render_figures(const char *fig_dir, const gq_case *c, const gq_model *m,
             if (!rp) rp = fig_shares(&xp, "modal.kinetic_share", "modal_kinetic_share", "Kinetic energy share per body");
             if (!rp) rp = fig_shares(&xp, "modal.strain_share", "modal_strain_share", "Strain energy share per spring family");
             if (!rp) rp = fig_reachable(&xp);
+            if (!rp) rp = fig_uncertainty(&xp);
             if (!rp) rp = fig_generic(&xp);
             tp = gq_wall_s() - t0;
         }

@@ -107,6 +107,7 @@ void gq_doc_table_free(gq_doc_table *t);
 int gq_doc_table_set(gq_doc_table *t, int r, int c, const char *text, int style);
 gq_doc_table *gq_table_checks(const gq_report_ctx *x, const char *analysis, int *enomem);
 gq_doc_table *gq_table_frequencies(const gq_report_ctx *x, int *enomem);
+gq_doc_table *gq_table_uncertainty(const gq_report_ctx *x, int *enomem);
 gq_doc_table *gq_table_results(const gq_report_ctx *x, const char *analysis, int *enomem);
 gq_doc_table *gq_table_value(const gq_report_ctx *x, const char *key, int *enomem);
 gq_doc_table *gq_table_targets(const gq_report_ctx *x, int *enomem);

@@ -16,7 +16,7 @@
 #include "gq_study.h"
 #include "report_doc.h"
 
-static const char *const SAMPLING[] = { "grid", "list", "random" };
+static const char *const SAMPLING[] = { "grid", "list", "random", "posterior" };
 static const char *const DIST[] = { "uniform", "normal", "lognormal" };
 static const char *const STATE[] = { "ok", "failed", "missing", "error" };
 
@@ -57,7 +57,10 @@ static gq_doc_table *param_table(const gq_study *s)
         const gq_study_param *p = &s->p[k];
         char key[200], v[400];
         gq_sfmt(key, sizeof key, "%s.%s", p->section, p->key);
-        if (s->sampling == GQ_SAMPLING_RANDOM) {
+        if (s->sampling == GQ_SAMPLING_POSTERIOR) {
+            gq_sfmt(v, sizeof v, "posterior of ln p: calibrated %.6g, sigma_ln %.3g (joint, with its correlations)",
+                    p->mean, p->sd);
+        } else if (s->sampling == GQ_SAMPLING_RANDOM) {
             if (p->dist == GQ_DIST_UNIFORM) gq_sfmt(v, sizeof v, "uniform on [%.6g, %.6g]", p->lo, p->hi);
             else
                 gq_sfmt(v, sizeof v, "%s, %s %.6g, %s %.6g, truncated to [%.6g, %.6g]", DIST[p->dist],
@@ -179,12 +182,12 @@ int gq_doc_study_build(const gq_study_report *r, gq_doc **out, gq_error *err)
     gq_sfmt(b, sizeof b,
             "Base case %s; %d runs (%s sampling%s); analyses: %s; each run %s. Study file SHA-256 %s. "
             "Every run is an independent `gearqual run` of its planned case, whose model.ini names the study and the sample.",
-            s->base, n, SAMPLING[s->sampling], s->sampling == GQ_SAMPLING_RANDOM ? ", seeded" : "",
+            s->base, n, SAMPLING[s->sampling], s->sampling >= GQ_SAMPLING_RANDOM ? ", seeded" : "",
             s->only[0] ? s->only : "all", s->checks == GQ_STUDY_CHECKS_BASE ? "carries the base case's reference values"
                                                                           : "carries no reference values",
             r->study_sha256 ? r->study_sha256 : "-");
     rc |= add_text(doc, GQ_B_PARA, 0, b);
-    if (s->sampling == GQ_SAMPLING_RANDOM) {
+    if (s->sampling >= GQ_SAMPLING_RANDOM) {
         gq_sfmt(b, sizeof b, "Seed %llu; generator xoshiro256** seeded by splitmix64 per (seed, sample), values rounded to 10 significant digits.",
                 (unsigned long long)s->seed);
         rc |= add_text(doc, GQ_B_PARA, 0, b);

@@ -190,6 +190,80 @@ static const char *roman(int j)
     return j >= 1 && j <= 6 ? R[j - 1] : "\u2014";
 }
 
+/* Short provenance of a u_input or u_num for the uncertainty table (the full
+** source is in results.json and junit.xml). */
+static void src_short(const char *src, char *out, size_t n)
+{
+    const char *md = strstr(src ? src : "", "(mode ");
+    if (!src || !src[0]) snprintf(out, n, "-");
+    else if (!strncmp(src, "first order", 11)) snprintf(out, n, "first order");
+    else if (!strncmp(src, "campaign:", 9)) {
+        int d = 0;
+        sscanf(src + 9, "%d", &d);
+        snprintf(out, n, "sampled, %d draws", d);
+    } else if (!strncmp(src, "stale", 5)) snprintf(out, n, "STALE campaign");
+    else if (!strncmp(src, "absent", 6)) snprintf(out, n, "absent");
+    else if (strstr(src, "u_num.modal.frequencies_hz")) snprintf(out, n, "eigenpair residual");
+    else if (strstr(src, "u_num.modal.shapes_unit")) snprintf(out, n, "eigenvector bound%s%s", md ? " " : "", md ? md : "");
+    else if (!strncmp(src, "loadshare_static.u_num.", 23)) snprintf(out, n, "position step halving, round-off");
+    else if (!strncmp(src, "sweep.u_num.", 12)) snprintf(out, n, "grid step halving, ARKODE vs LTI");
+    else if (!strncmp(src, "loadshare_dynamic.u_num.", 24)) snprintf(out, n, "dynamic solver step halving");
+    else snprintf(out, n, "%s", src);
+}
+
+/* The validation uncertainty of every prediction (ASME V&V 20): E, each
+** component with where it came from, u_val and |E| / u_val. */
+gq_doc_table *gq_table_uncertainty(const gq_report_ctx *x, int *enomem)
+{
+    *enomem = 0;
+    if (!x->k) return NULL;
+    int n = 0;
+    for (int i = 0; i < x->k->n; i++)
+        n += x->k->c[i].role == GQ_ROLE_PREDICTION && isfinite(x->k->c[i].E);
+    if (n == 0) return NULL;
+    gq_doc_table *t = gq_doc_table_alloc(n + 1, 10, 1);
+    if (!t) { *enomem = 1; return NULL; }
+    static const char *const H[10] = {"#", "prediction", "E", "u_input", "u_input from", "u_num",
+                                      "u_num from", "u_D", "u_val", "|E|/u_val"};
+    int bad = 0, r = 1;
+    header(t, H, &bad);
+    for (int i = 0; i < x->k->n; i++) {
+        const gq_check *c = &x->k->c[i];
+        if (c->role != GQ_ROLE_PREDICTION || !isfinite(c->E)) continue;
+        char b[200];
+        snprintf(b, sizeof b, "%d", r);
+        put(t, r, 0, b, 0, &bad);
+        put(t, r, 1, c->id, GQ_CS_MONO, &bad);
+        snprintf(b, sizeof b, "%+.3g", c->E);
+        put(t, r, 2, b, 0, &bad);
+        double v[4] = { c->u_input, c->u_num, c->u_D, c->u_val };
+        int col[4] = { 3, 5, 7, 8 };
+        for (int q = 0; q < 4; q++) {
+            if (isfinite(v[q])) snprintf(b, sizeof b, "%.2g%s", v[q], q == 3 && c->u_missing ? " \u2020" : "");
+            else snprintf(b, sizeof b, "\u2014");
+            put(t, r, col[q], b, 0, &bad);
+        }
+        src_short(c->u_input_src, b, sizeof b);
+        if (isfinite(c->u_input_sampled) && strncmp(c->u_input_src, "campaign:", 9))
+            snprintf(b + strlen(b), sizeof b - strlen(b), "; sampled %.2g (%d draws)", c->u_input_sampled,
+                     c->u_input_draws);
+        put(t, r, 4, b, GQ_CS_DIM, &bad);
+        src_short(c->u_num_src, b, sizeof b);
+        put(t, r, 6, b, GQ_CS_DIM, &bad);
+        if (c->u_val > 0) snprintf(b, sizeof b, "%.3g", fabs(c->E) / c->u_val);
+        else snprintf(b, sizeof b, "\u2014");
+        put(t, r, 9, b, 0, &bad);
+        r++;
+    }
+    for (int q = 0; q < 10; q++) t->align[q] = GQ_AL_RIGHT;
+    t->align[1] = t->align[4] = t->align[6] = GQ_AL_LEFT;
+    t->weight[1] = 1.0;
+    t->weight[4] = 1.5;
+    t->weight[6] = 1.5;
+    t->small = 1;
+    return done(t, bad, enomem);
+}
+
 gq_doc_table *gq_table_frequencies(const gq_report_ctx *x, int *enomem)
 {
     *enomem = 0;

@@ -23,7 +23,7 @@
 ** check:ID:computed|reference|verdict|deviation|source, gaps.source,
 ** qualification.verdict|n|n_met|n_not_met|n_error (the requirements).
 ** Block directives: titlepage, endtitlepage, toc, pagebreak, verdict,
-** signoff[:ROLE,ROLE,...], table:checks[:ANALYSIS], table:frequencies,
+** signoff[:ROLE,ROLE,...], table:checks[:ANALYSIS], table:frequencies, table:uncertainty,
 ** table:results:ANALYSIS, table:value:KEY, table:calibration,
 ** table:targets, table:analyses, table:provenance, table:inputs,
 ** table:times, table:figures, tables:ANALYSIS (its small matrices),
@@ -747,6 +747,11 @@ static int directive(tctx *t, const char *dir, int line)
             gq_sfmt(cap, sizeof cap, "Checks of analysis %s.", tn + 7);
             return add_table(t, gq_table_checks(x, tn + 7, &en), en, cap, line);
         }
+        if (!strcmp(tn, "uncertainty"))
+            return add_table(t, gq_table_uncertainty(x, &en), en,
+                             "Validation uncertainty of every independent prediction (ASME V&V 20-2009): the "
+                             "comparison error E, each component of u_val with where it came from, and |E| / u_val. "
+                             "A dagger: a component is missing and u_val is a lower bound.", line);
         if (!strcmp(tn, "frequencies"))
             return add_table(t, gq_table_frequencies(x, &en), en,
                              "Natural frequencies: reference, computed, deviation, multiplicity, mode type "

@@ -18,6 +18,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "gq_calibrate.h"
+#include "gq_check.h"
 #include "gq_study.h"
 
 typedef struct sbuf { char *b; size_t n, cap; int oom; } sbuf;
@@ -99,6 +101,17 @@ int gq_study_model_text(const char *base_text, const gq_study *s, const gq_study
     *out = NULL;
     const double *row = &p->value[(size_t)run * (size_t)s->np];
     const char *rname = p->name[run];
+    /* posterior: the calibrated parameters are written the way gearqual calibrate writes them
+    ** (every key and list element of a parameter), then only the name and provenance below */
+    char *post_text = NULL;
+    int np = s->np;
+    if (s->sampling == GQ_SAMPLING_POSTERIOR) {
+        if (!s->post) return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "gq_study_model_text: unbound posterior");
+        int rc = gq_calib_rewrite_ini(base_text, s->post, row, NULL, &post_text, err);
+        if (rc) return rc;
+        base_text = post_text;
+        np = 0;
+    }
     int found[GQ_STUDY_MAX_PARAMS] = { 0 }, sec_seen[GQ_STUDY_MAX_PARAMS] = { 0 };
     int have_name = 0;
     char sec[128] = "", key[128];
@@ -109,17 +122,19 @@ int gq_study_model_text(const char *base_text, const gq_study *s, const gq_study
         if (!b) b = a + strlen(a);
         int k = classify(a, b, sec, sizeof sec, key, sizeof key, &val);
         if (k == 2) {
-            for (int j = 0; j < s->np; j++)
+            for (int j = 0; j < np; j++)
                 if (!strcmp(sec, s->p[j].section) && !strcmp(key, s->p[j].key)) found[j] = 1;
             if (!strcmp(sec, "system") && !strcmp(key, "name")) have_name = 1;
         } else if (k == 1) {
-            for (int j = 0; j < s->np; j++)
+            for (int j = 0; j < np; j++)
                 if (!strcmp(sec, s->p[j].section)) sec_seen[j] = 1;
         }
         a = *b ? b + 1 : b;
     }
-    if (!have_name)
+    if (!have_name) {
+        free(post_text);
         return gq_error_set(err, GQ_EINPUT, NULL, 0, "system.name", "the base model.ini has no [system] name");
+    }
 
     sbuf o = { 0 };
     if (provenance)
@@ -140,7 +155,7 @@ int gq_study_model_text(const char *base_text, const gq_study *s, const gq_study
         int k = classify(a, e, sec, sizeof sec, key, sizeof key, &val);
         int replaced = 0;
         if (k == 2) {
-            for (int j = 0; j < s->np && !replaced; j++)
+            for (int j = 0; j < np && !replaced; j++)
                 if (!strcmp(sec, s->p[j].section) && !strcmp(key, s->p[j].key)) {
                     char old[256];
                     trim_copy(val, e, old, sizeof old);
@@ -161,22 +176,23 @@ int gq_study_model_text(const char *base_text, const gq_study *s, const gq_study
             puts_(&o, "\n");
         }
         if (k == 1)
-            for (int j = 0; j < s->np; j++)
+            for (int j = 0; j < np; j++)
                 if (!found[j] && !inserted[j] && !strcmp(sec, s->p[j].section)) {
                     put_value(&o, s, j, row[j], NULL, rname);
                     inserted[j] = 1;
                 }
         a = b ? b + 1 : e;
     }
-    for (int j = 0; j < s->np; j++) {
+    for (int j = 0; j < np; j++) {
         if (found[j] || sec_seen[j] || inserted[j]) continue;
         putf(&o, "\n[%s]\n", s->p[j].section);
-        for (int m = j; m < s->np; m++)
+        for (int m = j; m < np; m++)
             if (!found[m] && !inserted[m] && !strcmp(s->p[m].section, s->p[j].section)) {
                 put_value(&o, s, m, row[m], NULL, rname);
                 inserted[m] = 1;
             }
     }
+    free(post_text);
     if (o.oom || !o.b) {
         free(o.b);
         return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
@@ -189,6 +205,22 @@ int gq_study_model_text(const char *base_text, const gq_study *s, const gq_study
 
 int gq_study_parse_collect(const char *expr, gq_study_collect *q, gq_error *err)
 {
+    q->check = 0;
+    if (!strncmp(expr, "check:", 6)) {   /* the computed value of a check of the run */
+        const char *id = expr + 6;
+        size_t l = strlen(id);
+        while (l > 0 && isspace((unsigned char)id[l - 1])) l--;
+        if (l == 0 || l >= sizeof q->key)
+            return gq_error_set(err, GQ_EINPUT, NULL, 0, NULL, "check:ID: expected the id of an expected.ini entry");
+        for (size_t i = 0; i < l; i++)
+            if (isspace((unsigned char)id[i]) || id[i] == '[')
+                return gq_error_set(err, GQ_EINPUT, NULL, 0, NULL, "blank or '[' inside the check id");
+        memcpy(q->key, id, l);
+        q->key[l] = 0;
+        q->row = q->col = 0;
+        q->check = 1;
+        return GQ_OK;
+    }
     const char *br = strchr(expr, '[');
     size_t kl = br ? (size_t)(br - expr) : strlen(expr);
     while (kl > 0 && isspace((unsigned char)expr[kl - 1])) kl--;
@@ -240,6 +272,22 @@ int gq_study_extract(const gq_results *r, const gq_study_collect *q, double *out
                             v->nrow * v->ncol);
     *out = v->data[idx];
     return GQ_OK;
+}
+
+int gq_study_extract_check(const gq_checks *k, const gq_study_collect *q, double *out, char *unit_out,
+                           size_t unit_n, gq_error *err)
+{
+    for (int i = 0; k && i < k->n; i++) {
+        const gq_check *c = &k->c[i];
+        if (strcmp(c->id, q->key)) continue;
+        if (!isfinite(c->computed))
+            return gq_error_set(err, GQ_EINPUT, NULL, 0, q->key, "check %s has no computed value (%s)", q->key,
+                                gq_verdict_name(c->verdict));
+        *out = c->computed;
+        if (unit_out && unit_n) snprintf(unit_out, unit_n, "%s", c->unit[0] ? c->unit : "-");
+        return GQ_OK;
+    }
+    return gq_error_set(err, GQ_EINPUT, NULL, 0, q->key, "check %s: not among the run's checks", q->key);
 }
 
 /* ----------------------------------------------------------- statistics */

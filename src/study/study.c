@@ -15,6 +15,14 @@
 **           normal(mean, sd) and lognormal(median, sigma of ln) truncated to
 **           [lo, hi] by rejection (the exact truncated law, no clipping mass
 **           at the bounds).
+**   posterior `samples` draws of the calibrated parameters' posterior, the
+**           Gauss-Newton Laplace approximation that `gearqual calibrate`
+**           writes into the base model.ini ([calibration_posterior]: the
+**           covariance C of ln p at the calibrated point): ln p = ln p_cal +
+**           L z, C = L L^T (Cholesky), z of sample i from stream i, so a
+**           draw follows the joint law with every correlation the data
+**           leave; not truncated to the physical bounds (the approximation
+**           is the one the first-order propagation uses, so the two compare).
 ** Generator: xoshiro256** 1.0 (D. Blackman and S. Vigna, "Scrambled linear
 ** pseudorandom number generators", ACM TOMS 47(4), 2021), its state filled by
 ** splitmix64 (G. Steele, D. Lea, C. Flood, "Fast splittable pseudorandom
@@ -30,7 +38,10 @@
 #include <string.h>
 #include <strings.h>
 
+#include <lapacke.h>
+
 #include "gq_analysis.h"
+#include "gq_calibrate.h"
 #include "gq_study.h"
 
 /* ------------------------------------------------------------ generator */
@@ -297,12 +308,12 @@ int gq_study_parse(gq_ini *ini, gq_study **out, gq_error *err)
     if (strlen(str) >= sizeof s->base) FAIL("study", "base", "path too long");
     snprintf(s->base, sizeof s->base, "%s", str);
     if ((rc = parse_only(ini, s, err))) goto fail;
-    static const char *const samplings[] = { "grid", "list", "random", NULL };
+    static const char *const samplings[] = { "grid", "list", "random", "posterior", NULL };
     if ((rc = gq_ini_get_choice(ini, "study", "sampling", GQ_REQUIRED, samplings, 0, &s->sampling, err))) goto fail;
     static const char *const checks[] = { "base", "none", NULL };
     if ((rc = gq_ini_get_choice(ini, "study", "checks", 0, checks, GQ_STUDY_CHECKS_BASE, &s->checks, err))) goto fail;
     if ((rc = gq_ini_get_int(ini, "study", "runs_per_task", 0, 1, 10000, 1, &s->runs_per_task, err))) goto fail;
-    if (s->sampling == GQ_SAMPLING_RANDOM) {
+    if (s->sampling == GQ_SAMPLING_RANDOM || s->sampling == GQ_SAMPLING_POSTERIOR) {
         if ((rc = gq_ini_get_int(ini, "study", "samples", GQ_REQUIRED, 1, GQ_STUDY_MAX_RUNS, 0, &s->samples, err)))
             goto fail;
         if ((rc = gq_ini_get_str(ini, "study", "seed", GQ_REQUIRED, NULL, &str, err))) goto fail;
@@ -313,17 +324,20 @@ int gq_study_parse(gq_ini *ini, gq_study **out, gq_error *err)
             FAIL("study", "seed", "expected an unsigned decimal integer below 2^64");
         s->seed = (uint64_t)sd;
     } else {
-        if (gq_ini_find(ini, "study", "samples")) FAIL("study", "samples", "only with sampling = random");
-        if (gq_ini_find(ini, "study", "seed")) FAIL("study", "seed", "only with sampling = random");
+        if (gq_ini_find(ini, "study", "samples")) FAIL("study", "samples", "only with sampling = random or posterior");
+        if (gq_ini_find(ini, "study", "seed")) FAIL("study", "seed", "only with sampling = random or posterior");
     }
     for (int i = 0; i < ini->nsec; i++) {
         const char *sec = ini->sec[i].name;
         if (strncmp(sec, "param.", 6)) continue;
+        if (s->sampling == GQ_SAMPLING_POSTERIOR)
+            FAIL(sec, "", "sampling = posterior draws the base case's calibrated parameters: no [param.*] section");
         if (s->np >= GQ_STUDY_MAX_PARAMS) FAIL(sec, "", "more than %d parameters", GQ_STUDY_MAX_PARAMS);
         if ((rc = parse_param(ini, s, sec, ini->sec[i].line, err))) goto fail;
         s->np++;
     }
-    if (s->np == 0) FAIL("study", "", "no parameter to vary: add a [param.NAME] section");
+    if (s->np == 0 && s->sampling != GQ_SAMPLING_POSTERIOR)
+        FAIL("study", "", "no parameter to vary: add a [param.NAME] section");
     if (s->sampling == GQ_SAMPLING_LIST)
         for (int j = 1; j < s->np; j++)
             if (s->p[j].nvalues != s->p[0].nvalues) {
@@ -345,7 +359,60 @@ void gq_study_free(gq_study *s)
 {
     if (!s) return;
     for (int j = 0; j < GQ_STUDY_MAX_PARAMS; j++) free(s->p[j].values);
+    free(s->post);
+    free(s->post_mu);
+    free(s->post_L);
     free(s);
+}
+
+int gq_study_bind_posterior(gq_study *s, gq_ini *base_ini, gq_error *err)
+{
+    if (!s || s->sampling != GQ_SAMPLING_POSTERIOR) return GQ_OK;
+    const char *bp = base_ini && base_ini->path ? base_ini->path : "model.ini";
+    gq_calib_spec *sp = gq_calloc(1, sizeof *sp);
+    if (!sp) return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
+    int rc = gq_calib_spec_parse(base_ini, sp, err);
+    if (rc) { free(sp); return rc; }
+    int n = sp->n;
+    if (!sp->present || n == 0) rc = gq_error_set(err, GQ_EINPUT, bp, 0, "calibration",
+                                                  "sampling = posterior needs a base case with [calibration.*] parameters");
+    else if (!sp->has_cov) rc = gq_error_set(err, GQ_EINPUT, bp, 0, "calibration_posterior",
+                                             "sampling = posterior needs the base's [calibration_posterior] "
+                                             "(written by gearqual calibrate)");
+    else if (n > GQ_STUDY_MAX_PARAMS) rc = gq_error_set(err, GQ_EINPUT, bp, 0, "calibration",
+                                                        "%d calibrated parameters (a study varies at most %d)", n,
+                                                        GQ_STUDY_MAX_PARAMS);
+    if (rc) { free(sp); return rc; }
+    double *mu = gq_calloc((size_t)n, sizeof *mu), *L = gq_calloc((size_t)n * (size_t)n, sizeof *L);
+    if (!mu || !L) { free(sp); free(mu); free(L); return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); }
+    for (int i = 0; i < n; i++) {
+        mu[i] = log(sp->p[i].value);
+        for (int j = 0; j <= i; j++) L[(size_t)i * n + j] = sp->cov_ln[(size_t)i * n + j];
+    }
+    if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'L', n, L, n) != 0) {
+        free(sp); free(mu); free(L);
+        return gq_error_set(err, GQ_EINPUT, bp, 0, "calibration_posterior",
+                            "the posterior covariance is not positive definite");
+    }
+    for (int i = 0; i < n; i++) {
+        gq_study_param *p = &s->p[i];
+        free(p->values);
+        memset(p, 0, sizeof *p);
+        snprintf(p->name, sizeof p->name, "%s", sp->p[i].name);
+        snprintf(p->section, sizeof p->section, "%s", sp->p[i].section[0]);
+        snprintf(p->key, sizeof p->key, "%s", sp->p[i].key[0]);
+        p->dist = GQ_DIST_LOGNORMAL;
+        p->mean = sp->p[i].value;
+        p->sd = sqrt(sp->cov_ln[(size_t)i * n + i]);
+        p->lo = sp->p[i].lower;
+        p->hi = sp->p[i].upper;
+    }
+    s->np = n;
+    free(s->post); free(s->post_mu); free(s->post_L);
+    s->post = sp;
+    s->post_mu = mu;
+    s->post_L = L;
+    return GQ_OK;
 }
 
 /* --------------------------------------------------------------- expand */
@@ -359,6 +426,9 @@ int gq_study_expand(const gq_study *s, gq_study_plan **out, gq_error *err)
         for (int j = 0; j < s->np; j++) n *= s->p[j].nvalues;
     else if (s->sampling == GQ_SAMPLING_LIST) n = s->p[0].nvalues;
     else n = s->samples;
+    if (s->sampling == GQ_SAMPLING_POSTERIOR && !s->post)
+        return gq_error_set(err, GQ_EINPUT, NULL, 0, "study.sampling",
+                            "sampling = posterior: the study is not bound to its base case's posterior");
     if (n > GQ_STUDY_MAX_RUNS)
         return gq_error_set(err, GQ_EINPUT, NULL, 0, "study", "the study expands into %.0f runs (at most %d)", n,
                             GQ_STUDY_MAX_RUNS);
@@ -387,6 +457,16 @@ int gq_study_expand(const gq_study *s, gq_study_plan **out, gq_error *err)
             }
         } else if (s->sampling == GQ_SAMPLING_LIST) {
             for (int j = 0; j < s->np; j++) row[j] = s->p[j].values[i];
+        } else if (s->sampling == GQ_SAMPLING_POSTERIOR) {
+            gq_rng r;
+            gq_rng_seed(&r, s->seed, (uint64_t)i);
+            double z[GQ_STUDY_MAX_PARAMS];
+            for (int j = 0; j < s->np; j++) z[j] = gq_rng_normal(&r);
+            for (int j = 0; j < s->np; j++) {
+                double l = s->post_mu[j];
+                for (int q = 0; q <= j; q++) l += s->post_L[(size_t)j * s->np + q] * z[q];
+                row[j] = gq_study_round(exp(l));
+            }
         } else {
             gq_rng r;
             gq_rng_seed(&r, s->seed, (uint64_t)i);
