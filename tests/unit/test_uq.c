@@ -352,7 +352,7 @@ START_TEST(campaign_end_to_end)
           "f1 = modal.frequencies_hz[1]\n", f);
     fclose(f);
     for (int j = 1; j <= 2; j++) {
-        char a[700], jj[8];
+        char a[700], jj[16];
         snprintf(a, sizeof a, "%s/p%d", dir, j);
         snprintf(jj, sizeof jj, "%d", j);
         char cmd[6000];
