@@ -98,8 +98,11 @@ typedef struct gq_check {
     ** "stale: ..." or "absent: ..." (then the component is missing). */
     char u_input_src[160], u_num_src[160];
     /* The campaign's sampled u_input of this check (NaN when none or stale)
-    ** and its number of draws, also where a first-order u_input is used. */
-    double u_input_sampled;
+    ** and its number of draws; the first-order u_input of the analyses (NaN
+    ** when none). A fresh sampled value is the one used (it follows the
+    ** response over the whole posterior, where the first order holds only for
+    ** a response linear in the parameters); the first order is kept beside it. */
+    double u_input_sampled, u_input_first;
     int u_input_draws;
 } gq_check;
 
@@ -181,10 +184,11 @@ int gq_check_run(const gq_expected *x, const gq_results *res, const char *only,
 void gq_checks_free(gq_checks *c);
 
 /* The campaign's input uncertainty into the checks (camp may be NULL: no
-** u_input.ini): a check without a first-order u_input takes the sampled one
-** when the campaign is fresh; a stale campaign leaves u_input missing and says
-** so in u_input_src; every check with E and no u_input says where it is
-** absent. u_val and u_missing are recomputed. */
+** u_input.ini): a check the fresh campaign holds takes its sampled u_input
+** (a first-order one is kept in u_input_first); a stale campaign is never
+** used and a check without a first-order u_input then says so in u_input_src;
+** every check with E and no u_input says where it is absent. u_val and
+** u_missing are recomputed. */
 void gq_check_apply_campaign(gq_checks *k, const gq_uq_campaign *camp);
 
 const char *gq_verdict_name(int v);

@@ -66,7 +66,7 @@ static gq_check *push(gq_checks *k, const gq_expected_entry *x, const char *id)
     c->role = x->role;
     c->line = x->line;
     c->verdict = GQ_VERDICT_ERROR;
-    c->E = c->u_input = c->u_num = c->u_D = c->u_val = c->u_input_sampled = NAN;
+    c->E = c->u_input = c->u_num = c->u_D = c->u_val = c->u_input_sampled = c->u_input_first = NAN;
     c->u_missing = GQ_U_INPUT | GQ_U_NUM;
     return c;
 }
@@ -140,14 +140,13 @@ void gq_check_apply_campaign(gq_checks *k, const gq_uq_campaign *camp)
         int at = -1;
         for (int j = 0; camp && j < camp->n && at < 0; j++)
             if (!strcmp(camp->id[j], c->id)) at = j;
+        if (isfinite(c->u_input)) c->u_input_first = c->u_input;
         if (at >= 0 && camp->fresh) {
             c->u_input_sampled = camp->sd[at];
             c->u_input_draws = camp->draws[at];
-            if (!isfinite(c->u_input)) {
-                c->u_input = camp->sd[at];
-                snprintf(c->u_input_src, sizeof c->u_input_src,
-                         "campaign: %d posterior draws of study %s (u_input.ini)", camp->draws[at], camp->study);
-            }
+            c->u_input = camp->sd[at];
+            snprintf(c->u_input_src, sizeof c->u_input_src,
+                     "campaign: %d posterior draws of study %s (u_input.ini)", camp->draws[at], camp->study);
         } else if (at >= 0 && !isfinite(c->u_input)) {
             snprintf(c->u_input_src, sizeof c->u_input_src,
                      "stale: u_input.ini was sampled for model.ini %.12s, the case's is %.12s "

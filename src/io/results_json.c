@@ -243,6 +243,7 @@ static json_t *check_json(jb *b, const gq_check *c)
         set(b, o, "u_input_source", jstr(b, c->u_input_src));
         set(b, o, "u_num_source", jstr(b, c->u_num_src));
         set(b, o, "u_input_sampled", jnum(b, c->u_input_sampled));
+        set(b, o, "u_input_first_order", jnum(b, c->u_input_first));
         set(b, o, "u_input_draws", chk(b, json_integer(c->u_input_draws)));
     }
     {

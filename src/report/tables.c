@@ -244,9 +244,8 @@ gq_doc_table *gq_table_uncertainty(const gq_report_ctx *x, int *enomem)
             put(t, r, col[q], b, 0, &bad);
         }
         src_short(c->u_input_src, b, sizeof b);
-        if (isfinite(c->u_input_sampled) && strncmp(c->u_input_src, "campaign:", 9))
-            snprintf(b + strlen(b), sizeof b - strlen(b), "; sampled %.2g (%d draws)", c->u_input_sampled,
-                     c->u_input_draws);
+        if (isfinite(c->u_input_first) && !strncmp(c->u_input_src, "campaign:", 9))
+            snprintf(b + strlen(b), sizeof b - strlen(b), "; first order %.2g", c->u_input_first);
         put(t, r, 4, b, GQ_CS_DIM, &bad);
         src_short(c->u_num_src, b, sizeof b);
         put(t, r, 6, b, GQ_CS_DIM, &bad);

@@ -235,7 +235,7 @@ static gq_checks *one_check(void)
         snprintf(c->id, sizeof c->id, "%s", i ? "other" : "peak");
         c->E = 1.0;
         c->u_D = 0.1;
-        c->u_input = c->u_num = c->u_input_sampled = NAN;
+        c->u_input = c->u_num = c->u_input_sampled = c->u_input_first = NAN;
         c->u_val = 0.1;
         c->u_missing = GQ_U_INPUT | GQ_U_NUM;
     }
@@ -279,7 +279,7 @@ START_TEST(campaign_guard_fresh_and_stale)
     gq_check_apply_campaign(k, NULL);
     ck_assert_ptr_nonnull(strstr(k->c[0].u_input_src, "no u_input.ini"));
     gq_checks_free(k);
-    /* a first-order u_input is kept; the sampled one is recorded beside it */
+    /* a fresh sampled u_input is used; the first-order one is kept beside it */
     gq_ini *ini = ini_text(CAMPAIGN);
     gq_uq_campaign *cp = NULL;
     ck_assert_int_eq(gq_uq_campaign_parse(ini, SHA_A, &cp, &err), GQ_OK);
@@ -287,8 +287,10 @@ START_TEST(campaign_guard_fresh_and_stale)
     k->c[0].u_input = 0.5;
     snprintf(k->c[0].u_input_src, sizeof k->c[0].u_input_src, "first order: x");
     gq_check_apply_campaign(k, cp);
-    ck_assert_double_eq_tol(k->c[0].u_input, 0.5, 1e-15);
+    ck_assert_double_eq_tol(k->c[0].u_input, 0.25, 1e-15);
+    ck_assert_double_eq_tol(k->c[0].u_input_first, 0.5, 1e-15);
     ck_assert_double_eq_tol(k->c[0].u_input_sampled, 0.25, 1e-15);
+    ck_assert_ptr_nonnull(strstr(k->c[0].u_input_src, "campaign: 9"));
     ck_assert_int_eq(k->c[0].u_input_draws, 9);
     gq_checks_free(k);
     gq_uq_campaign_free(cp);
