@@ -11,7 +11,7 @@
 #   make deps       install missing packages (root) or print the apt-get line
 
 CC      ?= cc
-PKGS    := lapacke openblas fftw3 cairo fontconfig osmesa inih jansson nlopt nettle
+PKGS    := lapacke openblas fftw3 cairo fontconfig osmesa libpng inih jansson nlopt nettle
 BUILD   ?= build
 OPT     ?= -O2
 SAN     ?=

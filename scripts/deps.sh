@@ -2,7 +2,7 @@
 # Check the Debian packages gearqual builds and tests with. As root, install the
 # missing ones; otherwise print the exact apt-get line and fail.
 set -u
-PKGS="build-essential pkg-config liblapacke-dev libopenblas-dev libfftw3-dev libsundials-dev libhpdf-dev libcairo2-dev libfontconfig-dev libosmesa6-dev libinih-dev libjansson-dev libnlopt-dev nettle-dev check poppler-utils qpdf fonts-dejavu-core fonts-dejavu-extra"
+PKGS="build-essential pkg-config liblapacke-dev libopenblas-dev libfftw3-dev libsundials-dev libhpdf-dev libcairo2-dev libfontconfig-dev libpng-dev libosmesa6-dev libinih-dev libjansson-dev libnlopt-dev nettle-dev check poppler-utils qpdf fonts-dejavu-core fonts-dejavu-extra"
 missing=""
 for p in $PKGS; do
     st=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null)

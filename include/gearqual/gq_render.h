@@ -137,6 +137,18 @@ int gq_plot_write_csv(const gq_plot *p, const char *csv_path, gq_error *err);
 ** log), at most max_ticks; returns the count (exposed for tests). */
 int gq_plot_ticks(double lo, double hi, int scale, int target, double *ticks, int max_ticks);
 
+/* Write a cairo RGB24 image (width x height pixels, 32 bit per pixel
+** 0x00RRGGBB native-endian, stride bytes per row) as an 8-bit RGB PNG
+** (src/render/png.c: zlib level 2, no row filter; deterministic). Errors:
+** GQ_EIO naming the file (nothing left behind), GQ_ENOMEM, GQ_EINTERNAL. */
+int gq_png_write_rgb24(const unsigned char *data, int width, int height, int stride,
+                       const char *path, gq_error *err);
+
+/* The creation date written into the vector PDFs of gq_plot_write
+** ("YYYY-MM-DDTHH:MM:SSZ"), so that a figure set's files do not depend on
+** when each was drawn; NULL or "" lets cairo stamp the current time. */
+void gq_plot_set_date(gq_plot *p, const char *iso8601);
+
 /* ---------------------------------------------------- 3-D mode shapes */
 
 typedef struct gq_ms3d gq_ms3d;

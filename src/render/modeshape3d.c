@@ -718,8 +718,8 @@ int gq_ms3d_project(const gq_ms3d *r, int stage, double x_m, double y_m, double 
 int gq_ms3d_write_png(const gq_ms3d *r, const char *png_path, gq_error *err)
 {
     if (!r || !png_path) return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "gq_ms3d_write_png: bad arguments");
-    cairo_status_t st = cairo_surface_write_to_png(r->img, png_path);
-    if (st != CAIRO_STATUS_SUCCESS)
-        return gq_error_set(err, GQ_EIO, png_path, 0, NULL, "cannot write PNG: %s", cairo_status_to_string(st));
-    return GQ_OK;
+    cairo_surface_flush(r->img);
+    return gq_png_write_rgb24(cairo_image_surface_get_data(r->img), cairo_image_surface_get_width(r->img),
+                              cairo_image_surface_get_height(r->img), cairo_image_surface_get_stride(r->img),
+                              png_path, err);
 }

@@ -63,6 +63,7 @@ struct gq_plot {
     panel *pn;
     int cur;
     char *suptitle;
+    char date[32];   /* creation date of the vector PDF, "" = cairo's clock */
 };
 
 /* Okabe & Ito (2008) colour-blind safe palette, in the order used for lines. */
@@ -1292,6 +1293,12 @@ static int ends_with(const char *s, const char *suf)
     return a >= b && strcmp(s + a - b, suf) == 0;
 }
 
+void gq_plot_set_date(gq_plot *p, const char *iso8601)
+{
+    if (!p) return;
+    snprintf(p->date, sizeof p->date, "%s", iso8601 ? iso8601 : "");
+}
+
 int gq_plot_write(gq_plot *p, const char *png_path, const char *vec_path, double dpi,
                   gq_error *err)
 {
@@ -1312,11 +1319,10 @@ int gq_plot_write(gq_plot *p, const char *png_path, const char *vec_path, double
         draw_all(cr, p);
         cairo_destroy(cr);
         cairo_surface_flush(s);
-        cairo_status_t st = cairo_surface_write_to_png(s, png_path);
+        int rc = gq_png_write_rgb24(cairo_image_surface_get_data(s), W, H,
+                                    cairo_image_surface_get_stride(s), png_path, err);
         cairo_surface_destroy(s);
-        if (st != CAIRO_STATUS_SUCCESS)
-            return gq_error_set(err, GQ_EIO, png_path, 0, NULL, "cannot write PNG: %s",
-                                cairo_status_to_string(st));
+        if (rc) return rc;
     }
     if (vec_path) {
         cairo_surface_t *s = ends_with(vec_path, ".svg")
@@ -1328,6 +1334,8 @@ int gq_plot_write(gq_plot *p, const char *png_path, const char *vec_path, double
             return gq_error_set(err, GQ_EIO, vec_path, 0, NULL, "cannot write vector figure: %s",
                                 cairo_status_to_string(st));
         }
+        if (p->date[0] && !ends_with(vec_path, ".svg"))
+            cairo_pdf_surface_set_metadata(s, CAIRO_PDF_METADATA_CREATE_DATE, p->date);
         cairo_t *cr = cairo_create(s);
         draw_all(cr, p);
         cairo_destroy(cr);

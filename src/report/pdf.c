@@ -718,9 +718,101 @@ static void table_block(lay *L, const gq_doc_table *t, int title_page)
 
 /* ------------------------------------------------------------ figures */
 
+/* PNG figures go into the PDF without being decoded: an 8-bit RGB or grey,
+** non-interlaced PNG without palette or transparency is a zlib stream of
+** rows, each preceded by its PNG filter byte -- exactly what a FlateDecode
+** image stream with /DecodeParms << /Predictor 15 >> holds (PDF 32000-1:2008,
+** 7.4.4.4, table 8). So the IDAT chunks are copied as they are, where
+** HPDF_LoadPngImageFromFile would inflate them, undo the filters and deflate
+** the pixels again (on the flagship that was most of the report's time).
+** Any other PNG is left to libharu. */
+static HPDF_STATUS write_png_decode_parms(HPDF_Dict img, HPDF_Stream out)
+{
+    HPDF_Number w = HPDF_Dict_GetItem(img, "Width", HPDF_OCLASS_NUMBER);
+    HPDF_Number bpc = HPDF_Dict_GetItem(img, "BitsPerComponent", HPDF_OCLASS_NUMBER);
+    HPDF_Name cs = HPDF_Dict_GetItem(img, "ColorSpace", HPDF_OCLASS_NAME);
+    if (!w || !bpc || !cs) return HPDF_INVALID_OBJECT;
+    char buf[160];
+    gq_sfmt(buf, sizeof buf, "/Filter /FlateDecode\012/DecodeParms << /Predictor 15 /Colors %d "
+            "/BitsPerComponent %d /Columns %d >>\012", strcmp(cs->value, "DeviceGray") == 0 ? 1 : 3,
+            (int)bpc->value, (int)w->value);
+    return HPDF_Stream_WriteStr(out, buf);
+}
+
+static unsigned be32(const unsigned char *p)
+{
+    return (unsigned)p[0] << 24 | (unsigned)p[1] << 16 | (unsigned)p[2] << 8 | p[3];
+}
+
+/* The image of a PNG file by passing its IDAT stream through; NULL when the
+** file is not of the kind described above (the caller falls back). */
+static HPDF_Image png_passthrough(lay *L, const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    unsigned char *buf = NULL, *idat = NULL;
+    HPDF_Image img = NULL;
+    long n = -1;
+    if (fseek(f, 0, SEEK_END) == 0) n = ftell(f);
+    if (n < 8 + 25 || n > (1L << 30) || fseek(f, 0, SEEK_SET) != 0) goto out;
+    if (!(buf = malloc((size_t)n)) || fread(buf, 1, (size_t)n, f) != (size_t)n) goto out;
+    static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', 0x0d, 0x0a, 0x1a, 0x0a};
+    if (memcmp(buf, sig, 8) != 0) goto out;
+    size_t pos = 8, ni = 0;
+    unsigned w = 0, h = 0, colors = 0;
+    int seen_ihdr = 0, seen_end = 0;
+    if (!(idat = malloc((size_t)n))) goto out;
+    while (pos + 12 <= (size_t)n && !seen_end) {
+        unsigned len = be32(buf + pos);
+        const unsigned char *type = buf + pos + 4, *d = buf + pos + 8;
+        if (len > (size_t)n - pos - 12) goto out;                 /* truncated */
+        if (!seen_ihdr) {
+            /* IHDR first: width, height, depth 8, colour type 2 (RGB) or 0
+            ** (grey), deflate, filter method 0, no interlace */
+            if (memcmp(type, "IHDR", 4) != 0 || len != 13) goto out;
+            w = be32(d);
+            h = be32(d + 4);
+            if (w < 1 || h < 1 || w > 100000 || h > 100000 || d[8] != 8 || (d[9] != 2 && d[9] != 0) ||
+                d[10] != 0 || d[11] != 0 || d[12] != 0)
+                goto out;
+            colors = d[9] == 2 ? 3 : 1;
+            seen_ihdr = 1;
+        } else if (memcmp(type, "IDAT", 4) == 0) {
+            memcpy(idat + ni, d, len);
+            ni += len;
+        } else if (memcmp(type, "IEND", 4) == 0) {
+            seen_end = 1;
+        } else if (memcmp(type, "tRNS", 4) == 0 || memcmp(type, "PLTE", 4) == 0 || !(type[0] & 0x20)) {
+            goto out;   /* transparency, a palette or an unknown critical chunk */
+        }
+        pos += 12 + (size_t)len;
+    }
+    if (!seen_ihdr || !seen_end || ni == 0) goto out;
+    HPDF_Dict im = HPDF_DictStream_New(L->pdf->mmgr, L->pdf->xref);
+    if (!im) goto out;
+    im->header.obj_class |= HPDF_OSUBCLASS_XOBJECT;
+    im->filter = HPDF_STREAM_FILTER_NONE;        /* the stream is already deflated ... */
+    im->write_fn = write_png_decode_parms;       /* ... as the dictionary says */
+    if (HPDF_Dict_AddName(im, "Type", "XObject") != HPDF_OK ||
+        HPDF_Dict_AddName(im, "Subtype", "Image") != HPDF_OK ||
+        HPDF_Dict_AddNumber(im, "Width", (HPDF_INT32)w) != HPDF_OK ||
+        HPDF_Dict_AddNumber(im, "Height", (HPDF_INT32)h) != HPDF_OK ||
+        HPDF_Dict_AddName(im, "ColorSpace", colors == 3 ? "DeviceRGB" : "DeviceGray") != HPDF_OK ||
+        HPDF_Dict_AddNumber(im, "BitsPerComponent", 8) != HPDF_OK ||
+        HPDF_Stream_Write(im->stream, idat, (HPDF_UINT)ni) != HPDF_OK)
+        goto out;   /* the dictionary belongs to the document now: freed with it */
+    img = im;
+out:
+    free(idat);
+    free(buf);
+    fclose(f);
+    return img;
+}
+
 static int figure_block(lay *L, const gq_figure *f, gq_error *err)
 {
-    HPDF_Image img = HPDF_LoadPngImageFromFile(L->pdf, f->png_path);
+    HPDF_Image img = png_passthrough(L, f->png_path);
+    if (!img && !L->err_no) img = HPDF_LoadPngImageFromFile(L->pdf, f->png_path);
     if (!img) {
         L->err_no = 0;
         return gq_error_set(err, GQ_EIO, f->png_path, 0, NULL, "cannot embed figure (libharu error)");

@@ -98,6 +98,27 @@ static int png_stats(const char *path, pixstats *ps)
     return 0;
 }
 
+
+/* CRC-like digest of a PNG's decoded pixels (RGB only), -1 when unreadable. */
+static long long png_pixel_digest(const char *path, int *w, int *h)
+{
+    cairo_surface_t *s = cairo_image_surface_create_from_png(path);
+    if (cairo_surface_status(s) != CAIRO_STATUS_SUCCESS) { cairo_surface_destroy(s); return -1; }
+    cairo_surface_flush(s);
+    *w = cairo_image_surface_get_width(s);
+    *h = cairo_image_surface_get_height(s);
+    int stride = cairo_image_surface_get_stride(s);
+    const unsigned char *d = cairo_image_surface_get_data(s);
+    unsigned long long hsh = 1469598103934665603ULL;   /* FNV-1a over 0xRRGGBB */
+    for (int y = 0; y < *h; y++)
+        for (int x = 0; x < *w; x++) {
+            unsigned v = *(const unsigned *)(d + (size_t)y * stride + 4 * (size_t)x) & 0xFFFFFFu;
+            for (int b = 0; b < 3; b++) { hsh ^= (v >> (8 * b)) & 255u; hsh *= 1099511628211ULL; }
+        }
+    cairo_surface_destroy(s);
+    return (long long)(hsh >> 2);
+}
+
 /* ------------------------------------------------------------ plot */
 
 START_TEST(test_ticks_linear)
@@ -191,6 +212,46 @@ START_TEST(test_plot_pixels)
     ck_assert_int_eq(gq_plot_write(q, "/nonexistent/dir/x.png", NULL, 100, &err), GQ_EIO);
     ck_assert_str_eq(err.file, "/nonexistent/dir/x.png");
     gq_plot_free(q);
+}
+END_TEST
+
+/* The PNG writer: the pixels read back are the pixels written (RGB24, any
+** stride), the file is 8-bit RGB; an unwritable path is GQ_EIO naming it. */
+START_TEST(test_png_writer_round_trip)
+{
+    gq_error err;
+    gq_error_clear(&err);
+    enum { W = 37, H = 23, STRIDE = 4 * W + 12 };
+    static unsigned char img[STRIDE * H];
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            unsigned v = (unsigned)((x * 7 + y * 3) & 255) << 16 | (unsigned)((x * y) & 255) << 8 | (unsigned)((255 - x) & 255);
+            memcpy(img + (size_t)y * STRIDE + 4 * (size_t)x, &v, 4);
+        }
+    char png[512];
+    tpath(png, sizeof png, "roundtrip.png");
+    ck_assert_int_eq(gq_png_write_rgb24(img, W, H, STRIDE, png, &err), GQ_OK);
+    cairo_surface_t *s = cairo_image_surface_create_from_png(png);
+    ck_assert_int_eq(cairo_surface_status(s), CAIRO_STATUS_SUCCESS);
+    ck_assert_int_eq(cairo_image_surface_get_width(s), W);
+    ck_assert_int_eq(cairo_image_surface_get_height(s), H);
+    cairo_surface_flush(s);
+    const unsigned char *d = cairo_image_surface_get_data(s);
+    int st = cairo_image_surface_get_stride(s);
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            unsigned a, b;
+            memcpy(&a, img + (size_t)y * STRIDE + 4 * (size_t)x, 4);
+            memcpy(&b, d + (size_t)y * st + 4 * (size_t)x, 4);
+            ck_assert_msg((a & 0xFFFFFFu) == (b & 0xFFFFFFu), "pixel %d,%d: %06x read as %06x", x, y, a, b & 0xFFFFFFu);
+        }
+    cairo_surface_destroy(s);
+    char cmd[700], out[256];
+    snprintf(cmd, sizeof cmd, "file -b '%s'", png);
+    if (run_capture(cmd, out, sizeof out) == 0) ck_assert_ptr_nonnull(strstr(out, "8-bit/color RGB, non-interlaced"));
+    ck_assert_int_eq(gq_png_write_rgb24(img, W, H, STRIDE, "/nonexistent/dir/x.png", &err), GQ_EIO);
+    ck_assert_str_eq(err.file, "/nonexistent/dir/x.png");
+    ck_assert_int_eq(gq_png_write_rgb24(img, W, H, 4 * W - 1, png, &err), GQ_EINTERNAL);
 }
 END_TEST
 
@@ -841,6 +902,30 @@ START_TEST(test_report_pdf_poppler)
     gq_figures figs;
     memset(&figs, 0, sizeof figs);
     ck_assert_int_eq(gq_render_figures(dir, c, NULL, r, k, &figs, &err), GQ_OK);
+    {
+        /* one PNG of a kind not embedded as it is (8-bit RGBA, opaque): libharu's
+        ** loader takes it, and its pixels must arrive too */
+        gq_figure extra = figs.f[0];
+        gq_sfmt(extra.id, sizeof extra.id, "rgba_figure");
+        gq_sfmt(extra.section, sizeof extra.section, "modal");
+        gq_sfmt(extra.png_path, sizeof extra.png_path, "%s/rgba_figure.png", dir);
+        extra.vec_path[0] = extra.csv_path[0] = 0;
+        cairo_surface_t *a = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, 120, 80);
+        cairo_t *cr = cairo_create(a);
+        cairo_set_source_rgb(cr, 1, 1, 1);
+        cairo_paint(cr);
+        cairo_set_source_rgb(cr, 0.8, 0.2, 0.1);
+        cairo_rectangle(cr, 10, 10, 60, 40);
+        cairo_fill(cr);
+        cairo_destroy(cr);
+        ck_assert_int_eq(cairo_surface_write_to_png(a, extra.png_path), CAIRO_STATUS_SUCCESS);
+        cairo_surface_destroy(a);
+        gq_figure *nf = realloc(figs.f, (size_t)(figs.n + 1) * sizeof *nf);
+        ck_assert_ptr_nonnull(nf);
+        figs.f = nf;
+        figs.cap = figs.n + 1;
+        figs.f[figs.n++] = extra;
+    }
     tpath(pdf, sizeof pdf, "report.pdf");
     ck_assert_msg(gq_report_write(pdf, "templates", c, NULL, r, k, &info, &figs, &err) == GQ_OK,
                   "%s", err.msg);
@@ -888,6 +973,32 @@ START_TEST(test_report_pdf_poppler)
     snprintf(cmd, sizeof cmd, "pdfimages -list %s 2>/dev/null | tail -n +3 | wc -l", pdf);
     ck_assert_int_eq(run_capture(cmd, out, sizeof out), 0);
     ck_assert_int_ge(atoi(out), figs.n);
+    /* ... and each figure's pixels are in the PDF unchanged (its PNG stream is
+    ** embedded without decoding: a wrong predictor or width would garble them) */
+    {
+        char idir[600];
+        tpath(idir, sizeof idir, "pdf_images");
+        mkdir(idir, 0777);
+        snprintf(cmd, sizeof cmd, "pdfimages -png %s %s/img 2>/dev/null", pdf, idir);
+        ck_assert_int_eq(run_capture(cmd, NULL, 0), 0);
+        int nimg = 0;
+        long long dig[256];
+        for (int i = 0; i < 256; i++) {
+            char ip[700];
+            int w, h;
+            snprintf(ip, sizeof ip, "%s/img-%03d.png", idir, i);
+            if (file_size(ip) < 0) break;
+            dig[nimg++] = png_pixel_digest(ip, &w, &h);
+        }
+        ck_assert_int_ge(nimg, figs.n);
+        for (int i = 0; i < figs.n; i++) {
+            int w, h, found = 0;
+            long long d = png_pixel_digest(figs.f[i].png_path, &w, &h);
+            ck_assert(d >= 0);
+            for (int q = 0; q < nimg; q++) found |= dig[q] == d;
+            ck_assert_msg(found, "%s: its pixels are not among the PDF's images", figs.f[i].id);
+        }
+    }
     /* fonts embedded */
     snprintf(cmd, sizeof cmd, "pdffonts %s 2>/dev/null | tail -n +3 | grep -c ' no '", pdf);
     run_capture(cmd, out, sizeof out);
@@ -932,6 +1043,7 @@ Suite *suite_report(void)
     tcase_add_test(tp, test_ticks_linear);
     tcase_add_test(tp, test_ticks_log);
     tcase_add_test(tp, test_plot_pixels);
+    tcase_add_test(tp, test_png_writer_round_trip);
     tcase_add_test(tp, test_plot_heatmap_colours);
     suite_add_tcase(s, tp);
     TCase *tm = tcase_create("modeshape3d");
