@@ -144,11 +144,6 @@ int gq_plot_ticks(double lo, double hi, int scale, int target, double *ticks, in
 int gq_png_write_rgb24(const unsigned char *data, int width, int height, int stride,
                        const char *path, gq_error *err);
 
-/* The creation date written into the vector PDFs of gq_plot_write
-** ("YYYY-MM-DDTHH:MM:SSZ"), so that a figure set's files do not depend on
-** when each was drawn; NULL or "" lets cairo stamp the current time. */
-void gq_plot_set_date(gq_plot *p, const char *iso8601);
-
 /* ---------------------------------------------------- 3-D mode shapes */
 
 typedef struct gq_ms3d gq_ms3d;

@@ -46,6 +46,20 @@
 #define MAX_MODE_FIGS 48
 
 
+/* A figure planned and not yet drawn: the plan (which figures, with which
+** data, captions and file names) is made on one thread in a fixed order; the
+** drawing and writing of each figure is then a job any thread may take. */
+typedef struct plot_job {
+    gq_plot *p;             /* owned; freed once written */
+    int fig;                /* index in the figure list */
+} plot_job;
+
+typedef struct mode_job {
+    int k;                  /* mode (0-based) */
+    int fig;
+    char title[160];
+} mode_job;
+
 typedef struct figctx {
     const char *dir;
     const gq_case *c;
@@ -55,6 +69,13 @@ typedef struct figctx {
     gq_figures *out;
     gq_error *err;
     char *claimed;          /* r->n flags: value already shown by a figure */
+    plot_job *pj;
+    int npj, cappj;
+    mode_job *mj;
+    int nmj, capmj;
+    const char *const *mode_names;  /* coordinate names of the mode shapes */
+    const char **mode_names_owned;
+    int mode_w;
 } figctx;
 
 
@@ -122,24 +143,32 @@ static void safe_id(const char *id, char *out, size_t n)
     out[k] = 0;
 }
 
-/* Write a plot as id.png, id.pdf and id.csv and list it. */
+/* List a plot as id.png, id.pdf and id.csv and queue it for drawing; takes
+** p (freed here on failure, by the job once written). */
 static int save_plot(figctx *x, gq_plot *p, const char *id, const char *section,
                      const char *caption, double w_in, double h_in)
 {
     char sid[80];
     safe_id(id, sid, sizeof sid);
+    if (x->npj == x->cappj) {
+        int nc = x->cappj ? 2 * x->cappj : 32;
+        plot_job *nj = realloc(x->pj, (size_t)nc * sizeof *nj);
+        if (!nj) { gq_plot_free(p); return gq_error_set(x->err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); }
+        x->pj = nj;
+        x->cappj = nc;
+    }
     gq_figure *g = add_fig(x, sid, section, GQ_FIG_PLOT);
-    if (!g) return gq_error_set(x->err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
+    if (!g) { gq_plot_free(p); return gq_error_set(x->err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); }
     gq_sfmt(g->png_path, sizeof g->png_path, "%s/%s.png", x->dir, sid);
     gq_sfmt(g->vec_path, sizeof g->vec_path, "%s/%s.pdf", x->dir, sid);
     gq_sfmt(g->csv_path, sizeof g->csv_path, "%s/%s.csv", x->dir, sid);
     gq_sfmt(g->caption, sizeof g->caption, "%s", caption);
     g->width_px = (int)lround(w_in * DPI);
     g->height_px = (int)lround(h_in * DPI);
-    int rc = gq_plot_write(p, g->png_path, g->vec_path, DPI, x->err);
-    if (!rc) rc = gq_plot_write_csv(p, g->csv_path, x->err);
-    if (rc) x->out->n--;  /* not listed when not written */
-    return rc;
+    x->pj[x->npj].p = p;
+    x->pj[x->npj].fig = x->out->n - 1;
+    x->npj++;
+    return GQ_OK;
 }
 
 /* ------------------------------------------------------------ names */
@@ -403,7 +432,6 @@ static int fig_stiffness(figctx *x)
             }
             gq_sfmt(id, sizeof id, "stiffness_s%d_%s", j, kn);
             int rc = save_plot(x, p, id, "stiffness", cap, FIG_W_IN, 3.1);
-            gq_plot_free(p);
             if (rc) return rc;
         }
     return 0;
@@ -459,7 +487,6 @@ static int fig_stiffness_methods(figctx *x)
                      roman(j), kind ? "ring-planet (internal)" : "sun-planet (external)", key);
             gq_sfmt(id, sizeof id, "stiffness_methods_s%d_%s", j, kn);
             int rc = save_plot(x, p, id, "stiffness", cap, FIG_W_IN, 3.1);
-            gq_plot_free(p);
             if (rc) return rc;
         }
     return 0;
@@ -570,7 +597,6 @@ static int fig_frequencies(figctx *x)
         if (!made_main && strncmp(quantity, "modal.", 6) == 0) { gq_sfmt(id, sizeof id, "modal_frequencies"); made_main = 1; }
         else gq_sfmt(id, sizeof id, "freqset_%s", sets[q]);
         int rc = save_plot(x, p, id, section, cap, FIG_W_IN, 4.6);
-        gq_plot_free(p);
         free(o); free(fr); free(fc); free(dev); free(rgb);
         if (rc) return rc;
     }
@@ -606,7 +632,6 @@ static int fig_frequencies(figctx *x)
                            "Computed natural frequencies by mode order, coloured by the stage that "
                            "holds most of the mode's kinetic energy (no reference frequency set in this case).",
                            FIG_W_IN, 3.0);
-        gq_plot_free(p);
         if (rc) return rc;
     }
     return 0;
@@ -662,7 +687,6 @@ static int fig_freq_vs_mesh(figctx *x)
             gq_sfmt(cap, sizeof cap, "All %d natural frequencies over one mesh cycle. Data: %s.", nm, v->key);
         gq_sfmt(id, sizeof id, "modal_freq_vs_mesh%s%d", st ? "_s" : "", st);
         int rc = save_plot(x, p, id, "modal", cap, FIG_W_IN, 3.6);
-        gq_plot_free(p);
         if (rc) return rc;
     }
     return 0;
@@ -748,7 +772,6 @@ static int fig_mac(figctx *x)
              "of the computed pair. Rows marked [target] were calibration targets: their agreement "
              "is the fit, not a prediction. The verdicts are in the check table.", ncol);
     int rc = save_plot(x, p, "modal_mac", section, cap, FIG_W_IN, h);
-    gq_plot_free(p);
     free(z); free(yl); free(xl); free(yp); free(xp);
     return rc;
 }
@@ -781,7 +804,6 @@ static int fig_shares(figctx *x, const char *key, const char *id, const char *wh
     gq_sfmt(cap, sizeof cap, "%s of every mode (columns add up to 1); it shows which bodies or "
              "springs a mode lives in. Data: %s.", what, key);
     int rc = save_plot(x, p, id, "modal", cap, FIG_W_IN, h);
-    gq_plot_free(p);
     free(z); free(xl); free(xp); free(yp);
     return rc;
 }
@@ -846,7 +868,6 @@ static int fig_reachable(figctx *x)
             "them), with this model's value at the case's inputs and the paper's value. A paper "
             "value outside its bar is reached by no admissible input. %s.", cap);
     rc = save_plot(x, p, "loadshare_reachable", "loadshare_static", full, FIG_W_IN, 3.2);
-    gq_plot_free(p);
     return rc;
 }
 
@@ -912,20 +933,22 @@ static void mode_check_note(const gq_check *c, int k, char *out, size_t n)
     }
 }
 
+/* Plan the 3-D mode shapes: which modes (the first 12 and every mode a
+** shape check names), their titles and captions; drawn by draw_modes. */
 static int fig_modeshapes(figctx *x)
 {
     const gq_value *v = gq_results_get(x->r, "modal.shapes_unit");
     if (!v || !v->data || !x->c || v->nrow < 1 || v->ncol < 1) return 0;
     int ndof = v->nrow, nm = v->ncol;
     const char *const *names = (const char *const *)v->row_names;
-    const char **mnames = NULL;
     if (!names && x->m && x->m->ndof == ndof) {
-        mnames = calloc((size_t)ndof, sizeof *mnames);
-        if (!mnames) return gq_error_set(x->err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
-        for (int i = 0; i < ndof; i++) mnames[i] = x->m->coord[i];
-        names = mnames;
+        x->mode_names_owned = calloc((size_t)ndof, sizeof *x->mode_names_owned);
+        if (!x->mode_names_owned) return gq_error_set(x->err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
+        for (int i = 0; i < ndof; i++) x->mode_names_owned[i] = x->m->coord[i];
+        names = x->mode_names_owned;
     }
     if (!names) return 0;
+    x->mode_names = names;
     /* which modes: the first 12 and every mode a shape check names */
     char want[GQ_CHECK_MAC_MODES * 2 + 64];
     int nwant = nm < (int)sizeof want ? nm : (int)sizeof want;
@@ -942,32 +965,37 @@ static int fig_modeshapes(figctx *x)
     }
     int W = x->c->n_stages <= 1 ? 520 : x->c->n_stages == 2 ? 800 : 380 * x->c->n_stages;
     if (W > 1600) W = 1600;
-    gq_ms3d *r = gq_ms3d_alloc(W, 420, 2, x->err);
-    if (!r) { free(mnames); return x->err ? x->err->code : GQ_EIO; }
+    x->mode_w = W;
     const gq_value *fv = gq_results_get(x->r, "modal.frequencies_hz");
     const gq_value *tv = gq_results_get(x->r, "modal.type");
     const gq_value *sv = gq_results_get(x->r, "modal.stage");
     const gq_value *mv = gq_results_get(x->r, "modal.multiplicity");
-    double *shape = malloc((size_t)ndof * sizeof *shape);
-    int rc = shape ? 0 : gq_error_set(x->err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
     int nfig = 0;
-    for (int k = 0; !rc && k < nwant && nfig < MAX_MODE_FIGS; k++) {
+    for (int k = 0; k < nwant && nfig < MAX_MODE_FIGS; k++) {
         if (!want[k]) continue;
-        for (int i = 0; i < ndof; i++) shape[i] = v->data[i * nm + k];
         double f = fv && fv->data && k < fv->nrow * fv->ncol ? fv->data[k] : NAN;
         int type = tv && tv->data && k < tv->nrow * tv->ncol ? (int)lround(tv->data[k]) : -1;
         int st = sv && sv->data && k < sv->nrow * sv->ncol ? (int)lround(sv->data[k]) : 0;
         int mult = mv && mv->data && k < mv->nrow * mv->ncol ? (int)lround(mv->data[k]) : 1;
-        char title[160], tname[48] = "";
+        char tname[48] = "";
         if (type >= 0) gq_sfmt(tname, sizeof tname, "%s", gq_mode_type_name(type));
-        gq_sfmt(title, sizeof title, "Mode %d  \u00b7  %.5g Hz%s%s%s%s", k + 1, f,
+        if (x->nmj == x->capmj) {
+            int nc = x->capmj ? 2 * x->capmj : 16;
+            mode_job *nj = realloc(x->mj, (size_t)nc * sizeof *nj);
+            if (!nj) return gq_error_set(x->err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
+            x->mj = nj;
+            x->capmj = nc;
+        }
+        mode_job *j = &x->mj[x->nmj];
+        j->k = k;
+        gq_sfmt(j->title, sizeof j->title, "Mode %d  \u00b7  %.5g Hz%s%s%s%s", k + 1, f,
                  tname[0] ? "  \u00b7  " : "", tname, st > 0 ? ", stage " : "", st > 0 ? roman(st) : "");
-        rc = gq_ms3d_render(r, x->c, names, ndof, shape, 0.0, title, x->err);
-        if (rc) break;
         char id[64];
         gq_sfmt(id, sizeof id, "modeshape_%02d", k + 1);
         gq_figure *g = add_fig(x, id, "modal", GQ_FIG_MODESHAPE);
-        if (!g) { rc = gq_error_set(x->err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); break; }
+        if (!g) return gq_error_set(x->err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
+        j->fig = x->out->n - 1;
+        x->nmj++;
         gq_sfmt(g->png_path, sizeof g->png_path, "%s/%s.png", x->dir, id);
         g->width_px = W;
         g->height_px = 420;
@@ -980,12 +1008,29 @@ static int fig_modeshapes(figctx *x)
                  k + 1, f, tname[0] ? ", " : "", tname, st > 0 ? " mode of stage " : "", st > 0 ? roman(st) : "",
                  mult > 1 ? " One of a repeated root: any rotation within its group is an equally valid shape." : "",
                  extra);
-        rc = gq_ms3d_write_png(r, g->png_path, x->err);
-        if (rc) x->out->n--;
         nfig++;
     }
+    return 0;
+}
+
+/* Draw the planned mode shapes in order with one OSMesa context (one
+** thread). rc of the first failure, err filled. */
+static int draw_modes(const figctx *x, gq_error *err)
+{
+    if (x->nmj == 0) return GQ_OK;
+    const gq_value *v = gq_results_get(x->r, "modal.shapes_unit");
+    int ndof = v->nrow, nm = v->ncol;
+    gq_ms3d *r = gq_ms3d_alloc(x->mode_w, 420, 2, err);
+    if (!r) return err && err->code ? err->code : GQ_EIO;
+    double *shape = malloc((size_t)ndof * sizeof *shape);
+    int rc = shape ? 0 : gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
+    for (int j = 0; !rc && j < x->nmj; j++) {
+        const mode_job *mj = &x->mj[j];
+        for (int i = 0; i < ndof; i++) shape[i] = v->data[i * nm + mj->k];
+        rc = gq_ms3d_render(r, x->c, x->mode_names, ndof, shape, 0.0, mj->title, err);
+        if (!rc) rc = gq_ms3d_write_png(r, x->out->f[mj->fig].png_path, err);
+    }
     free(shape);
-    free(mnames);
     gq_ms3d_free(r);
     return rc;
 }
@@ -1384,7 +1429,6 @@ static int fig_generic(figctx *x)
             gq_sfmt(id, sizeof id, "%s", base);
         } else gq_sfmt(id, sizeof id, "%s", v->key);
         int rc = save_plot(x, p, id, an, cap, FIG_W_IN, h);
-        gq_plot_free(p);
         if (rc) return rc;
     }
     return 0;
@@ -1434,60 +1478,87 @@ int gq_render_figures(const char *fig_dir, const gq_case *c, const gq_model *m,
     if (rc) return rc;
     char *claimed = calloc((size_t)(r->n > 0 ? r->n : 1), 1);
     if (!claimed) return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
-    /* Two independent halves on two threads: the plots (cairo) and the 3-D
-    ** mode shapes (one OSMesa context). Each writes its own files and list;
-    ** the lists are joined in a fixed order, so the result does not depend
-    ** on the scheduling. Only the plot half marks results as shown. */
-    gq_figures plots, modes;
-    memset(&plots, 0, sizeof plots);
-    memset(&modes, 0, sizeof modes);
-    gq_error ep, em;
+    /* 1. The plan, on this thread, in a fixed order: every figure with its
+    ** data, caption and files (plots first, then the 3-D mode shapes, as
+    ** listed). Only the plots mark results as shown. */
+    gq_figures list;
+    memset(&list, 0, sizeof list);
+    gq_error ep;
     gq_error_clear(&ep);
-    gq_error_clear(&em);
-    figctx xp = {fig_dir, c, m, r, k, &plots, &ep, claimed};
-    figctx xm = {fig_dir, c, m, r, k, &modes, &em, claimed};
-    claim(&xp, "modal.shapes_unit");
-    claim(&xp, "modal.shapes_mass");
-    int rp = 0, rm = 0;
-    double tp = 0, tm = 0;
-    /* two threads when the process may use more than one (OMP_NUM_THREADS,
-    ** omp_set_num_threads), else one after the other: the same files either way */
-    int nthreads = omp_get_max_threads() > 1 ? 2 : 1;
-#pragma omp parallel sections num_threads(nthreads)
-    {
-#pragma omp section
-        {
-            double t0 = gq_wall_s();
-            if (!rp) rp = fig_stiffness(&xp);
-            if (!rp) rp = fig_stiffness_methods(&xp);
-            if (!rp) rp = fig_frequencies(&xp);
-            if (!rp) rp = fig_freq_vs_mesh(&xp);
-            if (!rp) rp = fig_mac(&xp);
-            if (!rp) rp = fig_shares(&xp, "modal.kinetic_share", "modal_kinetic_share", "Kinetic energy share per body");
-            if (!rp) rp = fig_shares(&xp, "modal.strain_share", "modal_strain_share", "Strain energy share per spring family");
-            if (!rp) rp = fig_reachable(&xp);
-            if (!rp) rp = fig_generic(&xp);
-            tp = gq_wall_s() - t0;
-        }
-#pragma omp section
-        {
-            double t0 = gq_wall_s();
-            rm = fig_modeshapes(&xm);
-            tm = gq_wall_s() - t0;
-        }
-    }
+    figctx x = {fig_dir, c, m, r, k, &list, &ep, claimed, NULL, 0, 0, NULL, 0, 0, NULL, NULL, 0};
+    claim(&x, "modal.shapes_unit");
+    claim(&x, "modal.shapes_mass");
+    if (!rc) rc = fig_stiffness(&x);
+    if (!rc) rc = fig_stiffness_methods(&x);
+    if (!rc) rc = fig_frequencies(&x);
+    if (!rc) rc = fig_freq_vs_mesh(&x);
+    if (!rc) rc = fig_mac(&x);
+    if (!rc) rc = fig_shares(&x, "modal.kinetic_share", "modal_kinetic_share", "Kinetic energy share per body");
+    if (!rc) rc = fig_shares(&x, "modal.strain_share", "modal_strain_share", "Strain energy share per spring family");
+    if (!rc) rc = fig_reachable(&x);
+    if (!rc) rc = fig_generic(&x);
+    if (!rc) rc = fig_modeshapes(&x);
     free(claimed);
-    out->time_plots_s += tp;
-    out->time_modes_s += tm;
-    if (rp || rm) {
-        if (err) *err = rp ? ep : em;
-        gq_figures_free_contents(&plots);
-        gq_figures_free_contents(&modes);
-        return rp ? rp : rm;
+    /* 2. The drawing, on every thread the process may use (OMP_NUM_THREADS,
+    ** omp_set_num_threads): each job writes its own files only, so the files
+    ** do not depend on the schedule. The mode shapes share one OSMesa context
+    ** and stay on one thread, which takes plots when it is done with them;
+    ** the other threads take plots from the start. */
+    int *jrc = rc ? NULL : calloc((size_t)(x.npj + 1), sizeof *jrc);
+    gq_error *jerr = rc ? NULL : calloc((size_t)(x.npj + 1), sizeof *jerr);
+    double *jt = rc ? NULL : calloc((size_t)(x.npj + 1), sizeof *jt);
+    if (!rc && (!jrc || !jerr || !jt)) rc = gq_error_set(&ep, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
+    int mrc = 0, next = 0;
+    double tm = 0.0;
+    gq_error em;
+    gq_error_clear(&em);
+    if (!rc) {
+        int nthreads = omp_get_max_threads();
+        if (nthreads > x.npj + (x.nmj > 0)) nthreads = x.npj + (x.nmj > 0);
+        if (nthreads < 1) nthreads = 1;
+#pragma omp parallel num_threads(nthreads)
+        {
+            if (omp_get_thread_num() == 0) {
+                double t0 = gq_wall_s();
+                mrc = draw_modes(&x, &em);
+                tm = gq_wall_s() - t0;
+            }
+            for (;;) {
+                int j;
+#pragma omp atomic capture
+                j = next++;
+                if (j >= x.npj) break;
+                const gq_figure *g = &list.f[x.pj[j].fig];
+                double t0 = gq_wall_s();
+                gq_error_clear(&jerr[j]);
+                jrc[j] = gq_plot_write(x.pj[j].p, g->png_path, g->vec_path, DPI, &jerr[j]);
+                if (!jrc[j]) jrc[j] = gq_plot_write_csv(x.pj[j].p, g->csv_path, &jerr[j]);
+                gq_plot_free(x.pj[j].p);
+                x.pj[j].p = NULL;
+                jt[j] = gq_wall_s() - t0;
+            }
+        }
+        /* the first failure in list order, whatever the schedule */
+        for (int j = 0; j < x.npj && !rc; j++)
+            if (jrc[j]) { rc = jrc[j]; ep = jerr[j]; }
+        if (!rc && mrc) { rc = mrc; ep = em; }
+        for (int j = 0; j < x.npj; j++) out->time_plots_s += jt[j];
+        out->time_modes_s += tm;
     }
-    if ((rc = merge(out, &plots)) || (rc = merge(out, &modes))) {
-        gq_figures_free_contents(&plots);
-        gq_figures_free_contents(&modes);
+    for (int j = 0; j < x.npj; j++) gq_plot_free(x.pj[j].p);   /* not drawn after a planning failure */
+    free(x.pj);
+    free(x.mj);
+    free(x.mode_names_owned);
+    free(jrc);
+    free(jerr);
+    free(jt);
+    if (rc) {
+        if (err) *err = ep;
+        gq_figures_free_contents(&list);
+        return rc;
+    }
+    if (merge(out, &list)) {
+        gq_figures_free_contents(&list);
         return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
     }
     return GQ_OK;

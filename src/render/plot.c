@@ -63,7 +63,6 @@ struct gq_plot {
     panel *pn;
     int cur;
     char *suptitle;
-    char date[32];   /* creation date of the vector PDF, "" = cairo's clock */
 };
 
 /* Okabe & Ito (2008) colour-blind safe palette, in the order used for lines. */
@@ -1293,12 +1292,6 @@ static int ends_with(const char *s, const char *suf)
     return a >= b && strcmp(s + a - b, suf) == 0;
 }
 
-void gq_plot_set_date(gq_plot *p, const char *iso8601)
-{
-    if (!p) return;
-    snprintf(p->date, sizeof p->date, "%s", iso8601 ? iso8601 : "");
-}
-
 int gq_plot_write(gq_plot *p, const char *png_path, const char *vec_path, double dpi,
                   gq_error *err)
 {
@@ -1334,8 +1327,6 @@ int gq_plot_write(gq_plot *p, const char *png_path, const char *vec_path, double
             return gq_error_set(err, GQ_EIO, vec_path, 0, NULL, "cannot write vector figure: %s",
                                 cairo_status_to_string(st));
         }
-        if (p->date[0] && !ends_with(vec_path, ".svg"))
-            cairo_pdf_surface_set_metadata(s, CAIRO_PDF_METADATA_CREATE_DATE, p->date);
         cairo_t *cr = cairo_create(s);
         draw_all(cr, p);
         cairo_destroy(cr);

@@ -651,13 +651,52 @@ START_TEST(test_figures_of_a_run)
 }
 END_TEST
 
-/* The figures are the same bytes on one thread as on two (plots and 3-D
-** shapes rendered concurrently): PNG and CSV of every figure compared. */
+/* The figures are the same bytes on one thread as on two or three (plots
+** drawn as jobs on every thread, the 3-D shapes beside them): PNG, CSV and
+** vector PDF of every figure compared; in the PDFs only cairo's creation
+** time stamp may differ (the runs are not in the same second). */
 static int same_file(const char *a, const char *b)
 {
     char cmd[2400], out[64];
     snprintf(cmd, sizeof cmd, "cmp -s '%s' '%s'", a, b);
     return run_capture(cmd, out, sizeof out) == 0;
+}
+
+static char *slurp(const char *path, long *n)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    fseek(f, 0, SEEK_END);
+    *n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *b = malloc((size_t)*n + 1);
+    if (b && fread(b, 1, (size_t)*n, f) != (size_t)*n) { free(b); b = NULL; }
+    if (b) b[*n] = 0;
+    fclose(f);
+    return b;
+}
+
+static void mask_creation_date(char *b, long n)
+{
+    static const char key[] = "/CreationDate (";
+    for (long i = 0; i + (long)sizeof key < n; i++)
+        if (memcmp(b + i, key, sizeof key - 1) == 0)
+            for (long j = i + (long)sizeof key - 1; j < n && b[j] != ')'; j++) b[j] = '0';
+}
+
+static int same_pdf_but_date(const char *a, const char *b)
+{
+    long na = 0, nb = 0;
+    char *x = slurp(a, &na), *y = slurp(b, &nb);
+    int same = x && y && na == nb;
+    if (same) {
+        mask_creation_date(x, na);
+        mask_creation_date(y, nb);
+        same = memcmp(x, y, (size_t)na) == 0;
+    }
+    free(x);
+    free(y);
+    return same;
 }
 
 START_TEST(test_figures_thread_count)
@@ -667,26 +706,35 @@ START_TEST(test_figures_thread_count)
     gq_case *c = hand_case();
     gq_results *r = hand_results();
     gq_checks *k = hand_checks();
-    char d1[512], d2[512];
-    tpath(d1, sizeof d1, "figs_1thread");
-    tpath(d2, sizeof d2, "figs_2threads");
-    gq_figures f1, f2;
-    memset(&f1, 0, sizeof f1);
-    memset(&f2, 0, sizeof f2);
-    omp_set_num_threads(1);
-    ck_assert_int_eq(gq_render_figures(d1, c, NULL, r, k, &f1, &err), GQ_OK);
-    omp_set_num_threads(2);
-    ck_assert_int_eq(gq_render_figures(d2, c, NULL, r, k, &f2, &err), GQ_OK);
-    ck_assert_int_eq(f1.n, f2.n);
-    ck_assert_int_gt(f1.n, 5);
-    for (int i = 0; i < f1.n; i++) {
-        ck_assert_str_eq(f1.f[i].id, f2.f[i].id);
-        ck_assert_msg(same_file(f1.f[i].png_path, f2.f[i].png_path), "%s: PNG differs", f1.f[i].id);
-        if (f1.f[i].kind == GQ_FIG_PLOT)
-            ck_assert_msg(same_file(f1.f[i].csv_path, f2.f[i].csv_path), "%s: CSV differs", f1.f[i].id);
+    static const int threads[3] = {1, 2, 3};
+    char d[3][512];
+    gq_figures f[3];
+    for (int t = 0; t < 3; t++) {
+        char name[64];
+        snprintf(name, sizeof name, "figs_%dthreads", threads[t]);
+        tpath(d[t], sizeof d[t], name);
+        memset(&f[t], 0, sizeof f[t]);
+        omp_set_num_threads(threads[t]);
+        ck_assert_int_eq(gq_render_figures(d[t], c, NULL, r, k, &f[t], &err), GQ_OK);
     }
-    gq_figures_free_contents(&f1);
-    gq_figures_free_contents(&f2);
+    ck_assert_int_gt(f[0].n, 5);
+    for (int t = 1; t < 3; t++) {
+        ck_assert_int_eq(f[0].n, f[t].n);
+        for (int i = 0; i < f[0].n; i++) {
+            const gq_figure *a = &f[0].f[i], *b = &f[t].f[i];
+            ck_assert_str_eq(a->id, b->id);
+            ck_assert_str_eq(a->caption, b->caption);
+            ck_assert_msg(same_file(a->png_path, b->png_path), "%s: PNG differs (%d threads)", a->id, threads[t]);
+            if (a->kind == GQ_FIG_PLOT) {
+                ck_assert_msg(same_file(a->csv_path, b->csv_path), "%s: CSV differs", a->id);
+                ck_assert_msg(same_pdf_but_date(a->vec_path, b->vec_path), "%s: PDF differs (%d threads)", a->id,
+                              threads[t]);
+            }
+        }
+    }
+    /* the mask is not blind: two different plots' PDFs differ */
+    ck_assert(!same_pdf_but_date(f[0].f[0].vec_path, f[0].f[1].vec_path) || f[0].f[1].kind != GQ_FIG_PLOT);
+    for (int t = 0; t < 3; t++) gq_figures_free_contents(&f[t]);
     gq_results_free(r);
     free(k->c);
     free(k);
