@@ -1312,11 +1312,10 @@ int gq_plot_write(gq_plot *p, const char *png_path, const char *vec_path, double
         draw_all(cr, p);
         cairo_destroy(cr);
         cairo_surface_flush(s);
-        cairo_status_t st = cairo_surface_write_to_png(s, png_path);
+        int rc = gq_png_write_rgb24(cairo_image_surface_get_data(s), W, H,
+                                    cairo_image_surface_get_stride(s), png_path, err);
         cairo_surface_destroy(s);
-        if (st != CAIRO_STATUS_SUCCESS)
-            return gq_error_set(err, GQ_EIO, png_path, 0, NULL, "cannot write PNG: %s",
-                                cairo_status_to_string(st));
+        if (rc) return rc;
     }
     if (vec_path) {
         cairo_surface_t *s = ends_with(vec_path, ".svg")
