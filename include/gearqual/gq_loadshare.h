@@ -382,7 +382,14 @@ typedef struct gq_ls_dynamic_cfg {
     double repeat_tol;          /* shooting: stop when repeat_rel <= this (1e-4) */
     int phase_samples;          /* dynamic_phase_samples: phase sets of the sampled intervals (0: none) */
     double torque_range_Nm[2];  /* torque_range: admissible input torques (0, 0: the case's) */
+    int solver;                 /* dynamic_solver: GQ_LS_SOLVER_FLOQUET (default) or _ARKODE */
+    int substeps;               /* floquet_substeps: fixed steps per output sample (default 2) */
+    int estimate_unum;          /* 1: also the basis at twice the step (u_num by step halving) */
+    int intervals;              /* dynamic_intervals: reachable sets from the Floquet basis (default yes) */
+    int interval_max_eval;      /* dynamic_interval_evals: evaluations per stage search (default 32) */
 } gq_ls_dynamic_cfg;
+
+enum { GQ_LS_SOLVER_FLOQUET = 0, GQ_LS_SOLVER_ARKODE = 1 };
 
 enum { GQ_FRAME_OWN_CARRIER = 0, GQ_FRAME_HOUSING = 1 };
 #define GQ_FRAME_CARRIER_OF(k) (2 + (k))
@@ -427,6 +434,10 @@ typedef struct gq_ls_dynamic_out {
     double repeat_shot[8];      /* repeat_rel after each window (shooting) */
     int nconv[GQ_MAX_STAGES];   /* rows of conv */
     double *conv[GQ_MAX_STAGES];/* running maximum of Pi: nconv x (1 + 2N): t - t0, sun 1..N, ring 1..N */
+    int floquet;                /* 1: the Floquet solver ran (t0 = 0: no transient) */
+    double lam_max_h;           /* Floquet: |lambda|_max of the mean system times the step */
+    double parametric_period_s; /* period of the coefficients (meshes, anisotropic turning supports) */
+    void *basis;                /* Floquet: the superposition basis at the step and at twice it (private) */
 } gq_ls_dynamic_out;
 
 /* Integrate M q'' + (C + G) q' + (K_b(load sharing) + K_g(t) + K_w) q = F +

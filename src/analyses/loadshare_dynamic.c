@@ -41,6 +41,7 @@
 ** maximum of every Pi against time is published as the convergence record.
 */
 #include <lapacke.h>
+#include <nlopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -49,40 +50,7 @@
 #include "gq_analysis.h"
 #include "gq_loadshare.h"
 #include "gq_ode.h"
-
-/* A lateral support of a central member in a frame turning relative to the
-** carrier frame (see the top of this file). */
-typedef struct rot_support {
-    int ix;                 /* x coordinate; y is ix + 1 */
-    double kx, ky;          /* N/m in the support's own axes */
-    double cx, cy;          /* N s/m */
-    double rate_rad_s;      /* rate of the support frame relative to the carrier frame */
-} rot_support;
-
-typedef struct dyn {
-    const gq_model *m;
-    int n, nm, ncls;
-    double *A;        /* n x n row-major: M^-1 (K_b' + K_w) */
-    double *B;        /* n x n row-major: M^-1 (C_b + G), supports only */
-    /* the same, compressed by rows over the pair [q, q'] (the model is sparse:
-    ** block-diagonal stages plus couplings) */
-    int *rp, *ci;     /* row pointers (n + 1), column indices into y = [q, q'] */
-    double *cv;       /* values */
-    double *minv;     /* diagonal of M^-1 */
-    double *Fm;       /* M^-1 F */
-    double complex *D;
-    const double *nu;
-    double w_in;      /* input speed, rad/s */
-    double tscale;    /* time factor for the stiffness curves (speed scale) */
-    double *cm;       /* mesh dashpots, N s/m */
-    double *delta, *ddelta;
-    int nrot;
-    rot_support rot[3 * GQ_MAX_STAGES];
-    /* the integrated state is z = y - ys, ys = [q_s, 0] the static displacement
-    ** without errors: the torsional wind-up (large u) is taken out, so the
-    ** relative tolerance applies to the motion about it, not to the wind-up */
-    double *ys, *yfull, *zb;
-} dyn;
+#include "loadshare_dyn.h"
 
 static double bdot(const gq_mesh *ms, const double *q)
 {
@@ -122,7 +90,7 @@ static void rot_force(const rot_support *r, double t, const double *q, const dou
 void gq_ls_support_force(double kx, double ky, double cx, double cy, double rate_rad_s, double t_s,
                          const double q_m[2], const double v_m_per_s[2], double f_N[2])
 {
-    rot_support r = {0, kx, ky, cx, cy, rate_rad_s};
+    rot_support r = {0, kx, ky, cx, cy, rate_rad_s, {0, 1}};
     rot_force(&r, t_s, q_m, v_m_per_s, f_N);
 }
 
@@ -165,6 +133,11 @@ void gq_ls_dynamic_out_clear(gq_ls_dynamic_out *o)
     for (int j = 0; j < GQ_MAX_STAGES; j++) {
         for (int s = 0; s < 2; s++) free(o->b[j][s]);
         free(o->conv[j]);
+    }
+    if (o->basis) {
+        gq_ls_floquet_free(&((ls_basis *)o->basis)[0]);
+        gq_ls_floquet_free(&((ls_basis *)o->basis)[1]);
+        free(o->basis);
     }
     memset(o, 0, sizeof *o);
 }
@@ -252,6 +225,7 @@ static gq_frac frame_rate(int fr, int j, const gq_frac *car)
 ** shooting correction. */
 typedef struct slow_modes {
     double tau_s;
+    double lam_max;             /* largest |lambda|, rad/s (the stiffness of the first-order system) */
     int ns;
     double complex lam[MAX_SLOW];
     double complex *v, *u;      /* 2n x ns each */
@@ -285,6 +259,8 @@ static int mean_modes(int n, const double *minv, const double *K, const double *
             for (int a = 0; a < n2; a++)
                 if (-wr[a] < smin) smin = -wr[a];
             out->tau_s = smin > 0 && isfinite(smin) ? 1.0 / smin : 0.0;
+            for (int a = 0; a < n2; a++)
+                if (hypot(wr[a], wi[a]) > out->lam_max) out->lam_max = hypot(wr[a], wi[a]);
             for (int a = 0; a < n2; a++) {
                 int pair = wi[a] != 0;
                 if (-wr[a] * T_s < 23.0 && out->ns + (pair ? 2 : 1) <= MAX_SLOW) {
@@ -477,6 +453,7 @@ int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_c
             }
             if (rs->kx == 0 && rs->ky == 0) continue;
             rs->rate_rad_s = (double)r.num / (double)r.den * w_in;  /* rad/s: r rad per input rad */
+            rs->rate = r;
             d.nrot++;
         }
     }
@@ -596,6 +573,27 @@ int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_c
         }
     }
     out->system_period_s = overflow ? 0.0 : (double)P.num / (double)P.den * rev_s;
+    /* parametric period: the meshes and the anisotropic turning supports (what
+    ** A(t) of the first-order system depends on; the errors only force it) */
+    double Tp_s = 0;
+    {
+        gq_frac Q = {0, 1};
+        int ovf = 0;
+        for (int j = 0; j < m->n_stages && !ovf; j++) {
+            gq_frac mesh_rate = frac_mul(frac(k.z_s[j], 1), frac_sub(j ? car[j - 1] : (gq_frac){1, 1}, car[j]));
+            Q = frac_lcm(Q, frac_period(mesh_rate));
+            if (Q.num == 0) ovf = 1;
+        }
+        for (int a = 0; a < d.nrot && !ovf; a++) {
+            const rot_support *rs = &d.rot[a];
+            if (rs->kx == rs->ky && rs->cx == rs->cy) continue;   /* isotropic: constant */
+            gq_frac r = rs->rate;
+            Q = frac_lcm(Q, frac_period(frac_mul(r, frac(2, 1))));
+            if (Q.num == 0) ovf = 1;
+        }
+        if (!ovf && Q.num > 0) Tp_s = (double)Q.num / (double)Q.den * rev_s;
+        out->parametric_period_s = Tp_s;
+    }
 
     /* transient and window */
     double window;
@@ -649,6 +647,19 @@ int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_c
     int spc = cfg->samples_per_cycle > 0 ? cfg->samples_per_cycle : 32;
     long nw = (long)ceil(window / (tmin / spc) - 1e-9);
     if (nw < 1) nw = 1;
+    int floquet = cfg->solver == GQ_LS_SOLVER_FLOQUET && Tp_s > 0 && Tp_s <= window * (1 + 1e-9);
+    long npTp = 0;
+    if (floquet) {
+        /* the window as whole parametric periods, the samples dividing Tp */
+        long M = (long)ceil(window / Tp_s - 1e-9);
+        npTp = (long)ceil(Tp_s / (tmin / spc) - 1e-9);
+        npTp += npTp % 2;   /* even: the step-halving estimate samples every other */
+        window = M * Tp_s;
+        out->window_s = window;
+        nw = M * npTp;
+        out->t0_s = 0;
+    }
+    out->floquet = floquet;
     out->dt_s = window / nw;
     out->nt = nw + 1;
     out->n_mesh = nm;
@@ -658,6 +669,32 @@ int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_c
     if (!out->t_s || !out->F_N) {
         rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
         goto done;
+    }
+    if (floquet) {
+        for (long p = 0; p < out->nt; p++) out->t_s[p] = p * out->dt_s;
+        ls_basis *bf = gq_calloc(2, sizeof(ls_basis));
+        if (!bf) { rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); slow_modes_free(&sm); goto done; }
+        out->basis = bf;
+        /* the step: the case's substeps, at least enough for |lambda|_max h <= 0.4 (RK4's
+        ** error on the fastest mode of the mean system (0.4)^5 / 120 < 1e-4 per step; the
+        ** estimate at 2h stays well inside the stability bound 2.8) */
+        int sub = cfg->substeps > 0 ? cfg->substeps : 1;
+        int sub_min = (int)ceil(sm.lam_max * (Tp_s / npTp) / 0.4 - 1e-9);
+        if (sub < sub_min) sub = sub_min;
+        out->lam_max_h = sm.lam_max * Tp_s / npTp / sub;
+        /* the basis at the step, then at twice the step (u_num; the even samples) */
+        if ((rc = gq_ls_floquet_basis(&d, &cfg->errors, &k, st->sign, c->input_torque_Nm, Tp_s, npTp, sub, 1,
+                                      &bf[0], err))) { slow_modes_free(&sm); goto done; }
+        if (cfg->estimate_unum && npTp % 2 == 0 &&
+            (rc = gq_ls_floquet_basis(&d, &cfg->errors, &k, st->sign, c->input_torque_Nm, Tp_s, npTp, sub, 2,
+                                      &bf[1], err))) { slow_modes_free(&sm); goto done; }
+        gq_ls_floquet_forces(&bf[0], bf[0].phase0_rad, 1.0, out->nt, out->F_N);
+        out->n_steps = bf[0].n_steps + bf[1].n_steps;
+        out->n_rhs = bf[0].n_rhs * bf[0].n_cols + bf[1].n_rhs * bf[1].n_cols;
+        out->repeat_rel = bf[0].periodic_rel;
+        out->n_shots = 0;
+        slow_modes_free(&sm);
+        goto post;
     }
     /* span past the window for the repeat measure: 4 mesh cycles of the slowest stage */
     long nrep = 0;
@@ -722,6 +759,7 @@ int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_c
     if (rc) goto done;
     out->n_rhs = gq_ode_num_rhs(ode);
     out->n_steps = gq_ode_num_steps(ode);
+post:
 
     /* eq. 34-37 per stage and mesh kind, with the running maximum of every Pi */
     for (int j = 0; j < m->n_stages; j++) {
@@ -799,6 +837,7 @@ int gq_ls_dynamic_cfg_parse(gq_ini *ini, const gq_case *c, gq_ls_dynamic_cfg *cf
                           gq_ini_find(ini, "loadshare", "transient_ms") == NULL;
     static const char *const yn[] = {"no", "yes", NULL};
     static const char *const steady[] = {"march", "shooting", NULL};
+    static const char *const solvers[] = {"floquet", "arkode", NULL};
     if ((rc = gq_errors_parse(ini, c, &cfg->errors, err)) ||
         (rc = gq_ini_get_real(ini, "loadshare", "dynamic_revs", GQ_DIM_NONE, GQ_POS, 1.0, &cfg->revs, err)) ||
         (rc = gq_ini_get_real(ini, "loadshare", "transient", GQ_DIM_TIME, GQ_NONNEG, 0.0, &cfg->transient_s, err)) ||
@@ -815,8 +854,15 @@ int gq_ls_dynamic_cfg_parse(gq_ini *ini, const gq_case *c, gq_ls_dynamic_cfg *cf
         (rc = gq_ini_get_int(ini, "loadshare", "samples_per_cycle", 0, 4, 10000, 32, &cfg->samples_per_cycle, err)) ||
         (rc = gq_ini_get_real(ini, "loadshare", "support_zeta", GQ_DIM_NONE, GQ_NONNEG,
                               c->damping.modal_zeta, &cfg->support_zeta, err)) ||
-        (rc = gq_ini_get_int(ini, "loadshare", "force_cycles", 0, 1, 1000000, 5, &cfg->force_cycles, err)))
+        (rc = gq_ini_get_int(ini, "loadshare", "force_cycles", 0, 1, 1000000, 5, &cfg->force_cycles, err)) ||
+        (rc = gq_ini_get_choice(ini, "loadshare", "dynamic_solver", 0, solvers, GQ_LS_SOLVER_FLOQUET,
+                                &cfg->solver, err)) ||
+        (rc = gq_ini_get_int(ini, "loadshare", "floquet_substeps", 0, 1, 64, 1, &cfg->substeps, err)) ||
+        (rc = gq_ini_get_choice(ini, "loadshare", "dynamic_intervals", 0, yn, 1, &cfg->intervals, err)) ||
+        (rc = gq_ini_get_int(ini, "loadshare", "dynamic_interval_evals", 0, 1, 100000, 32,
+                             &cfg->interval_max_eval, err)))
         return rc;
+    cfg->estimate_unum = 1;
     if (!(cfg->support_zeta < 1)) {
         const gq_ini_entry *e = gq_ini_find(ini, "loadshare", "support_zeta");
         return gq_error_set(err, GQ_EINPUT, ini->path, e ? e->line : 0, "loadshare.support_zeta",
@@ -1073,6 +1119,430 @@ out:
     return rc;
 }
 
+/* ------------------------------------------- reachable sets (superposition) */
+
+/* Every dynamic coefficient is a function of the source phases phi and of
+** the input torque T through the Floquet basis: F = (T / T0) F_T + sum_g
+** Re(e^{i phi_g} mu_g^m P_g), and the coefficients depend on F / (T / T0)
+** only, i.e. on the errors scaled by s = T0 / T. The model class of the
+** reachable set: every phase of every eccentricity, T in torque_range (the
+** case's torque when none), the supports and frames as in the model (the
+** dynamic model class has one support reading).
+**   inner bound  [min, max] of each coefficient over the evaluated inputs
+**                (values that admissible inputs reach): per stage, NLopt's
+**                LN_SBPLX from the best of the case's phases and 8
+**                low-discrepancy phase sets, maximising the stage's
+**                coefficient at the smallest and the case's torque and
+**                minimising it at the largest and the case's torque; every
+**                evaluation updates every coefficient of the stage;
+**   outer bound  rigorous: with R = sum_g |P_g| (triangle inequality) every
+**                force lies in [F_T - s R, F_T + s R] for any phases, so
+**                b_i <= N U_i / (U_i + sum_{j != i} L_j) per cycle (U, L the
+**                bounds of the cycle peaks); it grows with s, so the smallest
+**                torque bounds the whole range. Lower outer bound: 1.
+** Evaluations use only the samples that can hold a cycle's peak for some
+** phase (upper bound >= the largest lower bound of the cycle): exact. */
+typedef struct dyn_eval {
+    const gq_model *m;
+    const gq_ls_dynamic_out *o;
+    const ls_basis *b;
+    int j, np, ncyc, nper;
+    double s;
+    long *cstart;               /* (kind, planet, cycle) -> first candidate; 2 np ncyc + 1 */
+    long *cp;                   /* candidate sample */
+    double *wr, *wi;            /* ng x nper weights of the current evaluation */
+    int target, maximise;       /* quantity of the stage and direction of the search */
+    double *lo, *hi;            /* the stage's quantities: evaluated range */
+    double *plo, *phi_;         /* at the case's torque (phase interval) */
+    double *arg_lo, *arg_hi;    /* phases (nsrc) and the scale at the extreme of each quantity: nq x (nsrc + 1) */
+    int nsrc;
+    long n_eval;
+} dyn_eval;
+
+static double dyn_force(const dyn_eval *v, long p, int e)
+{
+    const ls_basis *b = v->b;
+    long m = p / b->np, pp = p % b->np;
+    double f = creal(b->P[(size_t)pp * b->n_mesh + e]), x = 0;
+    for (int g = 1; g < b->ng; g++) {
+        double complex P = b->P[((size_t)g * b->np + pp) * b->n_mesh + e];
+        x += v->wr[(size_t)g * v->nper + m] * creal(P) - v->wi[(size_t)g * v->nper + m] * cimag(P);
+    }
+    return f + v->s * x;
+}
+
+/* R(p, e) = sum over the error groups of |P_g| (the triangle inequality),
+** one parametric period: Rt[pp * n_mesh + e]. */
+static double *dyn_bound_table(const ls_basis *b)
+{
+    double *Rt = gq_calloc((size_t)b->np * b->n_mesh, sizeof(double));
+    if (!Rt) return NULL;
+    for (int g = 1; g < b->ng; g++)
+        for (size_t a = 0; a < (size_t)b->np * b->n_mesh; a++) Rt[a] += cabs(b->P[(size_t)g * b->np * b->n_mesh + a]);
+    return Rt;
+}
+#define dyn_bound_R(b, p, e) (Rt[(size_t)((p) % (b)->np) * (b)->n_mesh + (e)])
+
+/* sample range of cycle cy of the stage: [p0, p1) */
+static void cycle_samples(const gq_ls_dynamic_out *o, int j, int cy, long *p0, long *p1)
+{
+    double Tm = o->mesh_period_s[j];
+    *p0 = (long)ceil(cy * Tm / o->dt_s - 1e-9);
+    *p1 = (long)ceil((cy + 1) * Tm / o->dt_s - 1e-9);
+    if (*p1 > o->nt - 1) *p1 = o->nt - 1;
+}
+
+static int dyn_eval_init(dyn_eval *v, const gq_model *m, const gq_ls_dynamic_out *o, const ls_basis *b,
+                         const double *Rt, int j, double s)
+{
+    v->m = m; v->o = o; v->b = b; v->j = j; v->s = s;
+    v->np = m->n_planets[j];
+    v->ncyc = o->ncycle[j];
+    v->nper = (int)((o->nt - 1 + b->np - 1) / b->np);
+    int np = v->np, a0 = first_mesh(m, j);
+    size_t ng = (size_t)2 * np * v->ncyc;
+    v->cstart = gq_calloc(ng + 1, sizeof(long));
+    v->wr = gq_calloc((size_t)b->ng * v->nper, sizeof(double));
+    v->wi = gq_calloc((size_t)b->ng * v->nper, sizeof(double));
+    if (!v->cstart || !v->wr || !v->wi) return GQ_ENOMEM;
+    size_t cap = 1024, n = 0;
+    v->cp = gq_calloc(cap, sizeof(long));
+    if (!v->cp) return GQ_ENOMEM;
+    for (int kind = 0; kind < 2; kind++)
+        for (int i = 0; i < np; i++)
+            for (int cy = 0; cy < v->ncyc; cy++) {
+                int e = a0 + kind * np + i;
+                long p0, p1;
+                cycle_samples(o, j, cy, &p0, &p1);
+                double lmax = -INFINITY;
+                for (long p = p0; p < p1; p++) {
+                    double l = creal(b->P[(size_t)(p % b->np) * b->n_mesh + e]) - s * dyn_bound_R(b, p, e);
+                    if (l > lmax) lmax = l;
+                }
+                v->cstart[((size_t)kind * np + i) * v->ncyc + cy] = (long)n;
+                for (long p = p0; p < p1; p++) {
+                    double u = creal(b->P[(size_t)(p % b->np) * b->n_mesh + e]) + s * dyn_bound_R(b, p, e);
+                    if (u < lmax) continue;
+                    if (n == cap) {
+                        long *x = realloc(v->cp, 2 * cap * sizeof(long));
+                        if (!x) return GQ_ENOMEM;
+                        v->cp = x;
+                        cap *= 2;
+                    }
+                    v->cp[n++] = p;
+                }
+            }
+    v->cstart[ng] = (long)n;
+    return GQ_OK;
+}
+
+static void dyn_eval_free(dyn_eval *v)
+{
+    free(v->cstart); free(v->cp); free(v->wr); free(v->wi);
+}
+
+/* The stage's quantities (quant_values order) at phases phi[nsrc]. */
+static void dyn_eval_q(dyn_eval *v, const double *phi, double *q)
+{
+    const ls_basis *b = v->b;
+    int np = v->np, a0 = first_mesh(v->m, v->j);
+    for (int g = 1; g < b->ng; g++) {
+        double ph = b->g[g].src >= 0 ? phi[b->g[g].src] : 0.0, th = b->g[g].nu * b->w_in * b->Tp_s;
+        for (int m = 0; m < v->nper; m++) {
+            v->wr[(size_t)g * v->nper + m] = cos(ph + m * th);
+            v->wi[(size_t)g * v->nper + m] = sin(ph + m * th);
+        }
+    }
+    double pi[2][GQ_MAX_PLANETS];
+    for (int kind = 0; kind < 2; kind++) {
+        for (int i = 0; i < np; i++) pi[kind][i] = 1.0;
+        for (int cy = 0; cy < v->ncyc; cy++) {
+            double pk[GQ_MAX_PLANETS], sum = 0;
+            for (int i = 0; i < np; i++) {
+                size_t c = ((size_t)kind * np + i) * v->ncyc + cy;
+                pk[i] = -INFINITY;
+                for (long a = v->cstart[c]; a < v->cstart[c + 1]; a++) {
+                    double f = dyn_force(v, v->cp[a], a0 + kind * np + i);
+                    if (f > pk[i]) pk[i] = f;
+                }
+                sum += pk[i];
+            }
+            for (int i = 0; i < np; i++) {
+                double pv = fabs(np * pk[i] / sum - 1.0) + 1.0;   /* eq. 34-37 */
+                if (pv > pi[kind][i]) pi[kind][i] = pv;
+            }
+        }
+    }
+    double mx[2] = {1, 1};
+    for (int kind = 0; kind < 2; kind++)
+        for (int i = 0; i < np; i++) if (pi[kind][i] > mx[kind]) mx[kind] = pi[kind][i];
+    q[0] = fmax(mx[0], mx[1]);
+    q[1] = mx[0];
+    q[2] = mx[1];
+    for (int kind = 0; kind < 2; kind++)
+        for (int i = 0; i < np; i++) q[3 + kind * np + i] = pi[kind][i];
+    v->n_eval++;
+    int nq = QPER(np);
+    for (int a = 0; a < nq; a++) {
+        if (q[a] < v->lo[a]) {
+            v->lo[a] = q[a];
+            memcpy(v->arg_lo + (size_t)a * (v->nsrc + 1), phi, sizeof(double) * (size_t)v->nsrc);
+            v->arg_lo[(size_t)a * (v->nsrc + 1) + v->nsrc] = v->s;
+        }
+        if (q[a] > v->hi[a]) {
+            v->hi[a] = q[a];
+            memcpy(v->arg_hi + (size_t)a * (v->nsrc + 1), phi, sizeof(double) * (size_t)v->nsrc);
+            v->arg_hi[(size_t)a * (v->nsrc + 1) + v->nsrc] = v->s;
+        }
+        if (v->s == 1.0 && v->plo) {
+            if (q[a] < v->plo[a]) v->plo[a] = q[a];
+            if (q[a] > v->phi_[a]) v->phi_[a] = q[a];
+        }
+    }
+}
+
+static double dyn_objective(unsigned n, const double *x, double *grad, void *user)
+{
+    (void)grad;
+    dyn_eval *v = user;
+    double q[3 + 2 * GQ_MAX_PLANETS];
+    (void)n;
+    dyn_eval_q(v, x, q);
+    return v->maximise ? -q[v->target] : q[v->target];
+}
+
+/* Rigorous outer upper bound of every quantity of the stage at scale s. */
+static void dyn_outer(const gq_model *m, const gq_ls_dynamic_out *o, const ls_basis *b, const double *Rt,
+                      int j, double s, double *qlo, double *qhi)
+{
+    int np = m->n_planets[j], a0 = first_mesh(m, j);
+    double pi[2][GQ_MAX_PLANETS], pl[2][GQ_MAX_PLANETS];
+    for (int kind = 0; kind < 2; kind++) {
+        for (int i = 0; i < np; i++) pi[kind][i] = pl[kind][i] = 1.0;
+        for (int cy = 0; cy < o->ncycle[j]; cy++) {
+            long p0, p1;
+            cycle_samples(o, j, cy, &p0, &p1);
+            double U[GQ_MAX_PLANETS], L[GQ_MAX_PLANETS], su = 0, sl = 0;
+            for (int i = 0; i < np; i++) {
+                int e = a0 + kind * np + i;
+                U[i] = L[i] = -INFINITY;
+                for (long p = p0; p < p1; p++) {
+                    double c = creal(b->P[(size_t)(p % b->np) * b->n_mesh + e]), r = s * dyn_bound_R(b, p, e);
+                    if (c + r > U[i]) U[i] = c + r;
+                    if (c - r > L[i]) L[i] = c - r;
+                }
+                su += U[i];
+                sl += L[i];
+            }
+            for (int i = 0; i < np; i++) {
+                double bh = np * U[i] / (U[i] + sl - L[i]), bl = np * L[i] / (L[i] + su - U[i]);
+                if (L[i] > 0 && sl - L[i] > 0) {   /* every phase: |b - 1| at least this */
+                    double dev = bl > 1 ? bl - 1 : bh < 1 ? 1 - bh : 0;
+                    if (1 + dev > pl[kind][i]) pl[kind][i] = 1 + dev;
+                }
+                double pv = (sl - L[i] + U[i] > 0 && L[i] + su - U[i] > 0) ? fmax(fabs(bh - 1), fabs(bl - 1)) + 1
+                                                                            : INFINITY;
+                if (!(L[i] > 0)) pv = INFINITY;   /* contact may be lost: no bound */
+                if (pv > pi[kind][i]) pi[kind][i] = pv;
+            }
+        }
+    }
+    double mx[2] = {1, 1};
+    for (int kind = 0; kind < 2; kind++)
+        for (int i = 0; i < np; i++) if (pi[kind][i] > mx[kind]) mx[kind] = pi[kind][i];
+    qhi[0] = fmax(mx[0], mx[1]);
+    qhi[1] = mx[0];
+    qhi[2] = mx[1];
+    double ml[2] = {1, 1};
+    for (int kind = 0; kind < 2; kind++)
+        for (int i = 0; i < np; i++) {
+            qhi[3 + kind * np + i] = pi[kind][i];
+            qlo[3 + kind * np + i] = pl[kind][i];
+            if (pl[kind][i] > ml[kind]) ml[kind] = pl[kind][i];
+        }
+    /* the maximum over planets is at least the largest planet's lower bound */
+    qlo[0] = fmax(ml[0], ml[1]);
+    qlo[1] = ml[0];
+    qlo[2] = ml[1];
+}
+
+static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cfg *cfg,
+                     const gq_ls_dynamic_out *o, gq_results *res, gq_error *err)
+{
+    const ls_basis *b = o->basis;
+    int nsrc = b->nsrc, rc = GQ_OK;
+    double T0 = c->input_torque_Nm, Tlo = T0, Thi = T0;
+    if (cfg->torque_range_Nm[1] > 0) { Tlo = cfg->torque_range_Nm[0]; Thi = cfg->torque_range_Nm[1]; }
+    if (T0 < Tlo) Tlo = T0;
+    if (T0 > Thi) Thi = T0;
+    double s_hi = T0 / Tlo, s_lo = T0 / Thi;
+    int budget = cfg->interval_max_eval > 0 ? cfg->interval_max_eval : 32;
+    long nev = 0;
+    double *Rt = dyn_bound_table(b);
+    if (!Rt) return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
+    for (int j = 0; j < m->n_stages && !rc; j++) {
+        int np = m->n_planets[j], nq = QPER(np);
+        double lo[3 + 2 * GQ_MAX_PLANETS], hi[3 + 2 * GQ_MAX_PLANETS], plo[3 + 2 * GQ_MAX_PLANETS],
+            phh[3 + 2 * GQ_MAX_PLANETS], qo[3 + 2 * GQ_MAX_PLANETS], qol[3 + 2 * GQ_MAX_PLANETS];
+        double *alo = gq_calloc((size_t)nq * (nsrc + 1), sizeof(double));
+        double *ahi = gq_calloc((size_t)nq * (nsrc + 1), sizeof(double));
+        if (!alo || !ahi) { free(alo); free(ahi); free(Rt); return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); }
+        for (int a = 0; a < nq; a++) { lo[a] = plo[a] = INFINITY; hi[a] = phh[a] = -INFINITY; }
+        /* searches: (scale, maximise) */
+        const double sc[4] = {s_hi, 1.0, s_lo, 1.0};
+        const int mx[4] = {1, 1, 0, 0};
+        for (int r = 0; r < 4 && !rc; r++) {
+            if (r == 0 && s_hi == 1.0) continue;
+            if (r == 2 && s_lo == 1.0) continue;
+            dyn_eval v;
+            memset(&v, 0, sizeof v);
+            v.lo = lo; v.hi = hi; v.plo = plo; v.phi_ = phh; v.arg_lo = alo; v.arg_hi = ahi; v.nsrc = nsrc;
+            if (dyn_eval_init(&v, m, o, b, Rt, j, sc[r])) {
+                dyn_eval_free(&v);
+                rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
+                break;
+            }
+            v.target = 0;
+            v.maximise = mx[r];
+            double x[GQ_ERR_MAX_SOURCES], best[GQ_ERR_MAX_SOURCES], fb;
+            memcpy(best, b->phase0_rad, sizeof(double) * (size_t)nsrc);
+            fb = dyn_objective((unsigned)nsrc, best, NULL, &v);
+            for (int k = 1; k <= 8; k++) {   /* additive low-discrepancy starts */
+                for (int a = 0; a < nsrc; a++) {
+                    double al = sqrt(2.0 + a * 1.618033988749895 + 3.0 * a * a);
+                    al -= floor(al);
+                    double f = k * al + 0.37 * a;
+                    x[a] = 2.0 * GQ_PI * (f - floor(f));
+                }
+                double f = dyn_objective((unsigned)nsrc, x, NULL, &v);
+                if (f < fb) { fb = f; memcpy(best, x, sizeof(double) * (size_t)nsrc); }
+            }
+            if (nsrc > 0 && budget > 9) {
+                nlopt_opt l = nlopt_create(NLOPT_LN_SBPLX, (unsigned)nsrc);
+                if (l) {
+                    double lb[GQ_ERR_MAX_SOURCES], ub[GQ_ERR_MAX_SOURCES];
+                    for (int a = 0; a < nsrc; a++) { lb[a] = best[a] - GQ_PI; ub[a] = best[a] + GQ_PI; }
+                    nlopt_set_min_objective(l, dyn_objective, &v);
+                    nlopt_set_lower_bounds(l, lb);
+                    nlopt_set_upper_bounds(l, ub);
+                    nlopt_set_maxeval(l, budget - 9);
+                    nlopt_set_initial_step1(l, 0.5);
+                    nlopt_optimize(l, best, &fb);   /* a stop on maxeval is the normal end */
+                    nlopt_destroy(l);
+                }
+            }
+            nev += v.n_eval;
+            dyn_eval_free(&v);
+        }
+        if (rc) { free(alo); free(ahi); break; }
+        dyn_outer(m, o, b, Rt, j, s_hi, qol, qo);
+        /* the case's value belongs to both intervals (the same basis: equal up to round-off) */
+        double q0[3 + 2 * GQ_MAX_PLANETS];
+        {
+            double pi[GQ_MAX_STAGES][2][GQ_MAX_PLANETS], qa[GQ_MAX_STAGES * (3 + 2 * GQ_MAX_PLANETS)];
+            memcpy(pi, o->pi, sizeof pi);
+            quant_values(m, pi, qa);
+            int off = 0;
+            for (int jj = 0; jj < j; jj++) off += QPER(m->n_planets[jj]);
+            memcpy(q0, qa + off, sizeof(double) * (size_t)nq);
+        }
+        for (int a = 0; a < nq && !rc; a++) {
+            char key[GQ_KEY_LEN], base[64], txt[900], ph[700];
+            double r2[2] = {fmin(lo[a], q0[a]), fmax(hi[a], q0[a])}, p2[2] = {fmin(plo[a], q0[a]), fmax(phh[a], q0[a])};
+            double o2[2] = {fmin(qol[a], r2[0]), fmax(qo[a], r2[1])};
+            int off = 0;
+            for (int jj = 0; jj < j; jj++) off += QPER(m->n_planets[jj]);
+            quant_name(m, off + a, base, sizeof base);
+            snprintf(key, sizeof key, "%s_reachable", base);
+            rc = gq_results_put_vector(res, key, "-", 2, r2, err);
+            snprintf(key, sizeof key, "%s_phase_interval", base);
+            if (!rc) rc = gq_results_put_vector(res, key, "-", 2, p2, err);
+            snprintf(key, sizeof key, "%s_reachable_outer", base);
+            if (!rc) rc = gq_results_put_vector(res, key, "-", 2, o2, err);
+            for (int side = 0; side < 2 && !rc; side++) {
+                const double *ar = (side ? ahi : alo) + (size_t)a * (nsrc + 1);
+                if (!isfinite(side ? hi[a] : lo[a])) continue;
+                gq_errors_phase_text(b->src, nsrc, ar, ph, sizeof ph);
+                snprintf(txt, sizeof txt, "input torque %.4g N m, phases %s", T0 / ar[nsrc], ph);
+                snprintf(key, sizeof key, "%s_reachable_%s", base, side ? "argmax" : "argmin");
+                rc = gq_results_put_text(res, key, txt, err);
+            }
+        }
+        free(alo);
+        free(ahi);
+    }
+    free(Rt);
+    if (!rc) {
+        char text[900];
+        snprintf(text, sizeof text,
+                 "superposition of the Floquet basis: every phase of every eccentricity, input torques "
+                 "%.4g .. %.4g N m, supports and frames as in the model (the dynamic model class has one "
+                 "support reading); reachable = the range over %ld evaluated inputs per stage search "
+                 "(NLopt LN_SBPLX from the best of the case's phases and 8 low-discrepancy sets, "
+                 "maximising each stage's coefficient at the smallest and the case's torque, minimising it "
+                 "at the largest and the case's torque): inner bounds, values admissible inputs reach; "
+                 "reachable_outer = [1, triangle-inequality bound over all phases at the smallest torque]: "
+                 "no admissible input lies above it", Tlo, Thi, nev);
+        rc = gq_results_put_text(res, "loadshare_dynamic.interval_method", text, err);
+    }
+    return rc;
+}
+
+/* Numerical uncertainty by step halving (Richardson). The basis at twice the
+** step gives the mesh forces at the even samples; every coefficient is
+** evaluated on the even samples from both records (the same sampling, so the
+** difference is the integration error alone). RK4 is of order 4 with the
+** moment-matched stiffness (on the flagship the coefficients' changes shrink
+** 16-17x per halving of the step), but the even-sample difference of a single
+** coefficient is a noisy estimate (against a 4x finer step it was low by up
+** to 8x for one coefficient), so the published u_num of every coefficient of
+** a stage is the stage's largest |Q_h - Q_2h| / (2^2 - 1): the Richardson
+** estimate of a second-order method, taken over the stage. Published as
+** "<quantity>.u_num", which the check engine reads beside the quantity. */
+static int put_unum(const gq_model *m, const gq_ls_dynamic_out *o, gq_results *res, gq_error *err)
+{
+    const ls_basis *bf = o->basis;
+    if (!bf || bf[1].np <= 0) return GQ_OK;
+    int nm = o->n_mesh, nq = n_quant(m), rc = GQ_OK;
+    long ne = (o->nt + 1) / 2;
+    double *F2 = gq_calloc((size_t)o->nt * nm, sizeof(double));
+    double *Fe = gq_calloc((size_t)ne * nm, sizeof(double)), *Fe2 = gq_calloc((size_t)ne * nm, sizeof(double));
+    double *te = gq_calloc((size_t)ne, sizeof(double));
+    double *q1 = gq_calloc((size_t)nq, sizeof(double)), *q2 = gq_calloc((size_t)nq, sizeof(double));
+    if (!F2 || !Fe || !Fe2 || !te || !q1 || !q2) {
+        rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
+        goto out;
+    }
+    gq_ls_floquet_forces(&bf[1], bf[1].phase0_rad, 1.0, o->nt, F2);
+    for (long p = 0; p < ne; p++) {
+        te[p] = o->t_s[2 * p];
+        memcpy(Fe + (size_t)p * nm, o->F_N + (size_t)(2 * p) * nm, sizeof(double) * (size_t)nm);
+        memcpy(Fe2 + (size_t)p * nm, F2 + (size_t)(2 * p) * nm, sizeof(double) * (size_t)nm);
+    }
+    gq_ls_dynamic_out oe = *o;
+    oe.nt = ne;
+    oe.t_s = te;
+    oe.dt_s = 2 * o->dt_s;
+    double pi[GQ_MAX_STAGES][2][GQ_MAX_PLANETS];
+    pi_of_forces(m, &oe, Fe, pi);
+    quant_values(m, pi, q1);
+    pi_of_forces(m, &oe, Fe2, pi);
+    quant_values(m, pi, q2);
+    for (int j = 0, a0 = 0; j < m->n_stages && !rc; a0 += QPER(m->n_planets[j]), j++) {
+        double dmax = 0;
+        for (int a = a0; a < a0 + QPER(m->n_planets[j]); a++) dmax = fmax(dmax, fabs(q1[a] - q2[a]));
+        for (int a = a0; a < a0 + QPER(m->n_planets[j]) && !rc; a++) {
+            char key[GQ_KEY_LEN], base[64];
+            quant_name(m, a, base, sizeof base);
+            snprintf(key, sizeof key, "%s.u_num", base);
+            rc = gq_results_put_scalar(res, key, "-", dmax / 3.0, err);
+        }
+    }
+out:
+    free(F2); free(Fe); free(Fe2); free(te); free(q1); free(q2);
+    return rc;
+}
+
 static int dy_configure(gq_ini *ini, const gq_case *c, void **cfg, gq_error *err)
 {
     gq_ls_dynamic_cfg *x = gq_calloc(1, sizeof *x);
@@ -1110,7 +1580,7 @@ static int dy_run(const gq_case *c, const gq_model *m, const void *cfgv, gq_resu
     gq_ls_dynamic_out o;
     int rc = gq_ls_dynamic_run(c, m, cfg, &o, err);
     if (rc) return rc;
-    char text[2400], sup[1024], frm[600];
+    char text[3400], sup[1024], frm[600];
     gq_ls_supports s = {1, 0, GQ_LS_SUPPORTS_MODEL, 0};
     gq_ls_support_text(c, &s, sup, sizeof sup);
     static const char *const mname[3] = {"sun", "ring", "carrier"};
@@ -1126,23 +1596,40 @@ static int dy_run(const gq_case *c, const gq_model *m, const void *cfgv, gq_resu
             int w = snprintf(frm + fl, sizeof frm - fl, "%s%s %d %s", fl ? ", " : "", mname[mem], j + 1, where);
             if (w > 0 && (size_t)w < sizeof frm - fl) fl += (size_t)w;
         }
+    char how[900];
+    if (o.floquet) {
+        const ls_basis *bf = o.basis;
+        snprintf(how, sizeof how,
+                 "periodic steady state by Floquet theory and superposition: the responses to the "
+                 "torque and to every error source (%d forced right-hand sides) and the monodromy "
+                 "matrix over one parametric period Tp = %.5g s (the meshes and the anisotropic turning "
+                 "supports), the periodic initial states from (mu I - Phi) y0 = y_p(Tp), the record over "
+                 "the window as the first Tp times mu^m; classical RK4 with fixed steps of %.4g s (%d per "
+                 "output sample), the mesh stiffness of each step its moment-matched quadratic; no "
+                 "transient; the steady state repeats after Tp to %.2g (|y(Tp) - mu y(0)| / |y(0)|); "
+                 "u_num by step halving",
+                 2 * bf[0].ng - 1, o.parametric_period_s, bf[0].dt_s / bf[0].substeps,
+                 bf[0].substeps, o.repeat_rel);
+    } else {
+        snprintf(how, sizeof how,
+                 "Dormand-Prince 5(4) (ARKODE) rtol %.2g atol %.2g from the static equilibrium; %s %.4g s; "
+                 "the load-sharing envelope b_i (eq. 34-35) repeats one window later to %.2g",
+                 cfg->rtol, cfg->atol,
+                 cfg->shooting && o.window_exact
+                     ? "periodic steady state by shooting (Newton steps on the slow modes of the mean "
+                       "system, one window each), record after"
+                     : cfg->transient_auto ? "transient of 5 decay times of the slowest mode of the mean system"
+                                           : "transient (given)",
+                 o.t0_s, o.repeat_rel);
+    }
     snprintf(text, sizeof text,
              "%s; time-varying mesh stiffness, gyroscopic and centripetal terms at the input "
              "speed; lateral supports: %s (a support in a frame turning relative to the carrier "
              "is K(t) = R diag(k_x, k_y) R^T in the carrier frame); dashpots on every mesh (zeta "
-             "%.3g) and kept support (zeta %.3g); Dormand-Prince 5(4) rtol %.2g atol %.2g from the "
-             "static equilibrium; %s %.4g s, window %.4g s (%s); the load-sharing envelope b_i "
-             "(eq. 34-35) repeats one window later to %.2g",
-             sup, frm, c->damping.mesh_zeta, cfg->support_zeta, cfg->rtol, cfg->atol,
-             cfg->shooting && o.window_exact
-                 ? "periodic steady state by shooting (Newton steps on the slow modes of the mean "
-                   "system, one window each), record after"
-                 : cfg->transient_auto ? "transient of 5 decay times of the slowest mode of the mean system"
-                                       : "transient (given)",
-             o.t0_s, o.window_s,
+             "%.3g) and kept support (zeta %.3g); %s; window %.4g s (%s)",
+             sup, frm, c->damping.mesh_zeta, cfg->support_zeta, how, o.window_s,
              o.window_exact ? "the common period of every error, mesh and turning support"
-             : cfg->window_auto ? "the longest hunting period" : "given in stage-1 carrier revolutions",
-             o.repeat_rel);
+             : cfg->window_auto ? "the longest hunting period" : "given in stage-1 carrier revolutions");
     rc = gq_results_put_text(res, "loadshare_dynamic.model_choice", text, err);
     double *tmp = NULL;
     static const char *const kname[2] = {"sun", "ring"};
@@ -1241,9 +1728,15 @@ static int dy_run(const gq_case *c, const gq_model *m, const void *cfgv, gq_resu
     if (!rc && o.n_shots > 0 && isfinite(o.repeat_shot[0]))
         rc = gq_results_put_vector(res, "loadshare_dynamic.repeat_by_window", "-",
                                    o.n_shots < 8 ? o.n_shots : 8, o.repeat_shot, err);
+    if (!rc) rc = gq_results_put_text(res, "loadshare_dynamic.solver",
+                                      o.floquet ? "floquet" : "arkode", err);
+    if (!rc && o.parametric_period_s > 0)
+        rc = gq_results_put_scalar(res, "loadshare_dynamic.parametric_period_s", "s", o.parametric_period_s, err);
     if (!rc) rc = gq_results_put_scalar(res, "loadshare_dynamic.steps", "-", (double)o.n_steps, err);
     if (!rc) rc = gq_results_put_scalar(res, "loadshare_dynamic.rhs_evaluations", "-", (double)o.n_rhs, err);
-    if (!rc && cfg->phase_samples > 0) rc = dyn_intervals(c, m, cfg, &o, res, err);
+    if (!rc && o.floquet) rc = put_unum(m, &o, res, err);
+    if (!rc && o.floquet && cfg->intervals) rc = dyn_reach(c, m, cfg, &o, res, err);
+    else if (!rc && cfg->phase_samples > 0) rc = dyn_intervals(c, m, cfg, &o, res, err);
     gq_ls_dynamic_out_clear(&o);
     return rc;
 }

@@ -285,8 +285,22 @@ static void reachable(gq_check *c, const gq_results *res)
     c->reachable[0] = lo;
     c->reachable[1] = hi;
     char buf[480];
+    /* an analysis whose reachable set is an inner bound (the values that
+    ** evaluated inputs reach) publishes a rigorous outer bound beside it,
+    ** Q_reachable_outer: between the two nothing is decided */
+    char okey[GQ_KEY_LEN + 32];
+    snprintf(okey, sizeof okey, "%s_reachable_outer", c->quantity);
+    const gq_value *ov = gq_results_get(res, okey);
+    int outer = ov && ov->data && ov->nrow * ov->ncol == 2 && isfinite(ov->data[0]) && isfinite(ov->data[1]);
+    double olo = outer ? ov->data[0] : lo, ohi = outer ? ov->data[1] : hi;
     if (c->verdict != GQ_VERDICT_FAIL) {
         snprintf(buf, sizeof buf, "reachable over the model class [%.6g, %.6g]", lo, hi);
+    } else if (outer && (c->reference < olo || c->reference > ohi)) {
+        snprintf(buf, sizeof buf, "a finding about the reference: no admissible input reaches it "
+                 "(outside the rigorous outer bound [%.6g, %.6g]; reached [%.6g, %.6g])", olo, ohi, lo, hi);
+    } else if (outer && (c->reference < lo || c->reference > hi)) {
+        snprintf(buf, sizeof buf, "undecided: the reference is outside the reached range [%.6g, %.6g] "
+                 "but inside the rigorous outer bound [%.6g, %.6g]", lo, hi, olo, ohi);
     } else if (c->reference < lo || c->reference > hi) {
         snprintf(buf, sizeof buf, "a finding about the reference: no admissible input reaches it "
                  "(reachable [%.6g, %.6g])", lo, hi);

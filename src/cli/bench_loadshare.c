@@ -5,6 +5,7 @@
 ** reference/xiao2018 (or, when it is absent, the format example
 ** tests/data/good/two_stage.ini). Prints; never part of a test.
 */
+#include <math.h>
 #include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -69,21 +70,49 @@ int gq_bench_loadshare_file(FILE *out, const char *model_ini, const char *casedi
                 scfg->n_reach_supports > 0 ? scfg->n_reach_supports : 1);
     }
 
-    gq_ls_dynamic_out o;
+    /* the dynamic analysis as the run does it (Floquet basis at the step and at
+    ** twice it, u_num, reachable sets), then the basis alone, then ARKODE's
+    ** shooting on the same case (the cross-check, --nightly) and their agreement */
+    gq_ls_dynamic_out o, oa;
+    memset(&o, 0, sizeof o);
+    memset(&oa, 0, sizeof oa);
+    gq_results *rd = gq_results_alloc();
     t0 = gq_wall_s();
     clock_t kd = clock();
+    if (!rc) rc = rd ? gq_analysis_loadshare_dynamic.run(c, m, dcfg, rd, &err) : GQ_ENOMEM;
+    double t_an = gq_wall_s() - t0, cpu_an = (double)(clock() - kd) / CLOCKS_PER_SEC;
+    gq_results_free(rd);
+    t0 = gq_wall_s();
+    kd = clock();
     if (!rc) rc = gq_ls_dynamic_run(c, m, dcfg, &o, &err);
     double t_dyn = gq_wall_s() - t0, cpu_dyn = (double)(clock() - kd) / CLOCKS_PER_SEC;
+    gq_ls_dynamic_cfg acfg = *dcfg;
+    acfg.solver = GQ_LS_SOLVER_ARKODE;
+    t0 = gq_wall_s();
+    kd = clock();
+    if (!rc) rc = gq_ls_dynamic_run(c, m, &acfg, &oa, &err);
+    double t_ark = gq_wall_s() - t0, cpu_ark = (double)(clock() - kd) / CLOCKS_PER_SEC;
     if (!rc) {
-        fprintf(out, "  dynamic run             %8.3f s  (%.3f s CPU; %s: %.4g s integrated before a %.4g s "
-                "window (%s), %d window(s), envelope repeat %.2g; %ld steps, %ld rhs; Pi",
-                t_dyn, cpu_dyn, dcfg->shooting && o.window_exact ? "shooting" : "march", o.t0_s, o.window_s,
-                o.window_exact ? "system period" : "not the system period", o.n_shots, o.repeat_rel,
-                o.n_steps, o.n_rhs);
-        for (int j = 0; j < c->n_stages; j++) fprintf(out, " %.4f", o.pi_max[j]);
+        double dmax = 0;
+        for (int j = 0; j < c->n_stages; j++)
+            for (int kind = 0; kind < 2; kind++)
+                for (int i = 0; i < c->stage[j].n_planets; i++)
+                    if (fabs(o.pi[j][kind][i] - oa.pi[j][kind][i]) > dmax) dmax = fabs(o.pi[j][kind][i] - oa.pi[j][kind][i]);
+        fprintf(out, "  dynamic analysis        %8.3f s  (%.3f s CPU: Floquet basis at h and 2h, u_num, reachable sets "
+                "of every coefficient)  [target < 0.5 s CPU]\n", t_an, cpu_an);
+        fprintf(out, "  dynamic Floquet basis   %8.3f s  (%.3f s CPU; Tp %.4g s, window %.4g s, %ld RK4 steps, "
+                "%ld rhs x columns, |lambda|h %.2f, steady state repeats to %.1e; Pi", t_dyn, cpu_dyn,
+                o.parametric_period_s, o.window_s, o.n_steps, o.n_rhs, o.lam_max_h, o.repeat_rel);
+        for (int j = 0; j < c->n_stages; j++) fprintf(out, " %.6f", o.pi_max[j]);
         fprintf(out, ")\n");
-        gq_ls_dynamic_out_clear(&o);
+        fprintf(out, "  dynamic ARKODE shooting %8.3f s  (%.3f s CPU; rtol %.1g, %d window(s) of %.4g s, %ld steps, "
+                "%ld rhs; Pi", t_ark, cpu_ark, acfg.rtol, oa.n_shots, oa.window_s, oa.n_steps, oa.n_rhs);
+        for (int j = 0; j < c->n_stages; j++) fprintf(out, " %.6f", oa.pi_max[j]);
+        fprintf(out, "; max |Pi_floquet - Pi_arkode| %.2e over the per-planet values; ARKODE / Floquet CPU %.1f)\n",
+                dmax, cpu_ark / (cpu_dyn > 0 ? cpu_dyn : 1e-9));
     }
+    gq_ls_dynamic_out_clear(&o);
+    gq_ls_dynamic_out_clear(&oa);
 
     long nmc = 10000;
     mcfg->samples = nmc;

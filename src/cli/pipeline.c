@@ -189,6 +189,10 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     if (o->nightly && gq_ini_has_section(ini, "sweep") &&
         (rc = gq_ini_set(ini, "sweep", "crosscheck", "full", err)))
         goto done;
+    /* and the dynamic load sharing by the adaptive ARKODE path (the cross-check of the Floquet solver) */
+    if (o->nightly && gq_ini_has_section(ini, "loadshare") &&
+        (rc = gq_ini_set(ini, "loadshare", "dynamic_solver", "arkode", err)))
+        goto done;
     if ((rc = gq_case_parse(ini, o->case_dir, &c, err))) { gq_ini_locate_error(ini, err); goto done; }
     for (int a = 0; a < gq_n_analyses && a < 64; a++)
         if (gq_analyses[a]->configure && (rc = gq_analyses[a]->configure(ini, c, &cfg[a], err))) {

@@ -850,6 +850,74 @@ static int fig_reachable(figctx *x)
     return rc;
 }
 
+/* The dynamic coefficients one by one (each stage's coefficient and the
+** twelve per-planet values of sec. VI.B): the reached range of the Floquet
+** superposition (inner bound, loadshare_dynamic.Q_reachable), its rigorous
+** outer bound (Q_reachable_outer), this model's value and the paper's. */
+static int fig_reachable_dynamic(figctx *x)
+{
+    if (!x->k || !x->m) return 0;
+    enum { MAXQ = GQ_MAX_STAGES * (1 + 2 * GQ_MAX_PLANETS) };
+    double xs[MAXQ], lo[MAXQ], hi[MAXQ], olo[MAXQ], ohi[MAXQ], cv[MAXQ], xr[MAXQ], ref[MAXQ];
+    int n = 0, nr = 0, pos = 0;
+    char cap[2600] = "", part[200];
+    for (int j = 0; j < x->m->n_stages; j++)
+        for (int a = -1; a < 2 * x->m->n_planets[j]; a++) {
+            char q[96], key[128];
+            int np = x->m->n_planets[j];
+            if (a < 0) gq_sfmt(q, sizeof q, "loadshare_dynamic.s%d_max", j + 1);
+            else gq_sfmt(q, sizeof q, "loadshare_dynamic.s%d_%s_pi_%d", j + 1, a < np ? "sun" : "ring", a % np + 1);
+            pos++;
+            const gq_check *c = NULL;
+            for (int i = 0; i < x->k->n; i++)
+                if (strcmp(x->k->c[i].quantity, q) == 0) c = &x->k->c[i];
+            gq_sfmt(key, sizeof key, "%s_reachable_outer", q);
+            const gq_value *ov = gq_results_get(x->r, key);
+            if (!c || !c->has_reachable || !gq_isfinite(c->computed) || !ov || !ov->data || ov->nrow * ov->ncol != 2)
+                continue;
+            xs[n] = pos; lo[n] = c->reachable[0]; hi[n] = c->reachable[1]; cv[n] = c->computed;
+            olo[n] = ov->data[0]; ohi[n] = ov->data[1];
+            if (gq_isfinite(c->reference)) { xr[nr] = pos; ref[nr] = c->reference; nr++; }
+            size_t l = strlen(cap);
+            gq_sfmt(part, sizeof part, "%s%d = %s: reached %.4f..%.4f, outer %.4f..%.4f, paper %.4f",
+                    l ? "; " : "", pos, q + strlen("loadshare_dynamic."), lo[n], hi[n], olo[n], ohi[n],
+                    c->reference);
+            gq_sfmt(cap + l, sizeof cap - l, "%s", part);
+            n++;
+        }
+    if (n == 0) return 0;
+    gq_plot *p = gq_plot_alloc(1, 1, FIG_W_IN, 3.4);
+    if (!p) return gq_error_set(x->err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
+    gq_plot_labels(p, NULL, "coefficient (numbered in the caption)", "dynamic load sharing coefficient [-]");
+    double ytop = 1.0;
+    for (int i = 0; i < n; i++) ytop = fmax(ytop, ohi[i]);
+    gq_plot_ylim(p, 0.99, 1.0 + 1.6 * (ytop - 1.0));   /* room for the legend above the bars */
+    gq_plot_integer_xticks(p, 1);
+    gq_plot_xlim(p, 0.5, pos + 0.5);
+    gq_plot_style so = gq_plot_style_marker(2, GQ_MARK_NONE, 0);
+    gq_plot_style sb = gq_plot_style_marker(0, GQ_MARK_CIRCLE, 1);
+    gq_plot_style sr = gq_plot_style_marker(1, GQ_MARK_DIAMOND, 1);
+    sr.marker_size_pt = 7;
+    double xo[MAXQ], co[MAXQ];
+    for (int i = 0; i < n; i++) { xo[i] = xs[i] - 0.18; co[i] = 0.5 * (olo[i] + ohi[i]); }
+    int rc = gq_plot_errorbars(p, n, xo, co, olo, ohi, "rigorous outer bound (left)", &so);
+    if (!rc) rc = gq_plot_errorbars(p, n, xs, cv, lo, hi, "reached by admissible inputs; marker: this model", &sb);
+    if (!rc && nr) rc = gq_plot_line(p, nr, xr, ref, "paper", &sr);
+    if (!rc) rc = gq_plot_hline(p, 1.0, "equal sharing", NULL);
+    gq_plot_legend(p, GQ_LEGEND_NW);
+    if (rc) { gq_plot_free(p); return gq_error_set(x->err, rc, NULL, 0, NULL, "dynamic reachable figure"); }
+    char full[3200];
+    gq_sfmt(full, sizeof full, "Dynamic load-sharing coefficients over the model class (every phase of "
+            "every eccentricity and the torque range of model.ini [loadshare], supports as in the model), "
+            "from the superposition of the Floquet basis: the inner bar is the range admissible inputs "
+            "were found to reach, the outer one the triangle-inequality bound no admissible input "
+            "exceeds. A paper value outside the outer bar is reached by no admissible input; between the "
+            "bars it is undecided. %s.", cap);
+    rc = save_plot(x, p, "loadshare_dynamic_reachable", "loadshare_dynamic", full, FIG_W_IN, 3.4);
+    gq_plot_free(p);
+    return rc;
+}
+
 /* ------------------------------------------------------------ 3-D mode shapes (fig. 9) */
 
 /* Modes a mac/subspace check names: argmax of its MAC rows, or the note's
@@ -1466,6 +1534,7 @@ int gq_render_figures(const char *fig_dir, const gq_case *c, const gq_model *m,
             if (!rp) rp = fig_shares(&xp, "modal.kinetic_share", "modal_kinetic_share", "Kinetic energy share per body");
             if (!rp) rp = fig_shares(&xp, "modal.strain_share", "modal_strain_share", "Strain energy share per spring family");
             if (!rp) rp = fig_reachable(&xp);
+            if (!rp) rp = fig_reachable_dynamic(&xp);
             if (!rp) rp = fig_generic(&xp);
             tp = gq_wall_s() - t0;
         }

@@ -11,7 +11,14 @@
 **   - the support frame matters only for an anisotropic support;
 **   - the window holds the hunting period, the running maximum does not move
 **     over a second window, and shooting agrees with marching through five
-**     decay times (direct integration).
+**     decay times (direct integration) -- the ARKODE path;
+**   - the Floquet solver (the default): against ARKODE at a tight tolerance
+**     with time-varying mesh stiffness and a turning anisotropic support,
+**     the Floquet condition and a periodic record, superposition against a
+**     direct run at random phases and another torque, the reachable sets
+**     (the case inside the reached range, that inside the rigorous outer
+**     bound, sampled admissible inputs inside the outer bound) and u_num
+**     shrinking with the step.
 ** Small one-stage cases with constant mesh stiffness, independent of the
 ** flagship.
 */
@@ -26,6 +33,7 @@
 #include "gq_model.h"
 #include "gq_ode.h"
 #include "gq_results.h"
+#include "../../src/analyses/loadshare_dyn.h"
 
 /* One stage of Lin & Parker (1999) order, module 2 mm, z = 18 / 27 / 72,
 ** constant mesh stiffness. Hunting period: sun 1, planets 3 carrier revs. */
@@ -344,6 +352,7 @@ START_TEST(test_window_and_convergence)
     gq_case c;
     gq_ls_dynamic_cfg cfg;
     conv_case(&c, &cfg);
+    cfg.solver = GQ_LS_SOLVER_ARKODE;   /* shooting and the transient are the ARKODE path's */
     gq_model *m = build(&c);
     gq_ls_dynamic_out a, b;
     run(&c, m, &cfg, &a);
@@ -383,6 +392,7 @@ START_TEST(test_shooting_vs_direct)
     gq_case c;
     gq_ls_dynamic_cfg cfg;
     conv_case(&c, &cfg);
+    cfg.solver = GQ_LS_SOLVER_ARKODE;
     gq_model *m = build(&c);
     gq_ls_dynamic_out a, b;
     run(&c, m, &cfg, &a);
@@ -447,6 +457,197 @@ START_TEST(test_intervals)
 }
 END_TEST
 
+
+/* ------------------------------------------------------ Floquet solver */
+
+/* The convergence case with Ishikawa's time-varying mesh stiffness (the
+** curve's kinks are what the Floquet solver's moment-matched steps treat). */
+static void tv_case(gq_case *c, gq_ls_dynamic_cfg *cfg)
+{
+    conv_case(c, cfg);
+    gq_stage_geometry *g = &c->stage[0].geom;
+    g->face_width_m = 0.02;
+    g->E_Pa = 2.06e11;
+    g->nu = 0.3;
+    g->ha_coef = 1.0;
+    g->hf_coef = 1.25;
+    g->rho_f_coef = 0.38;
+    c->stage[0].mesh_method = GQ_MESH_ISHIKAWA;
+}
+
+/* Floquet (the default) against ARKODE's shooting at a tight tolerance, with
+** a turning anisotropic support and time-varying mesh stiffness; the
+** steady state repeats over the parametric period. */
+START_TEST(test_floquet_vs_arkode)
+{
+    gq_case c;
+    gq_ls_dynamic_cfg cfg;
+    tv_case(&c, &cfg);
+    gq_model *m = build(&c);
+    ck_assert_ptr_nonnull(m->mesh[0].curve_N_per_m);
+    gq_ls_dynamic_out a, b;
+    cfg.substeps = 16;   /* |lambda|_max h = 0.17 (the error shrinks 14x per halving from here) */
+    run(&c, m, &cfg, &a);
+    ck_assert_int_eq(a.floquet, 1);
+    ck_assert(a.parametric_period_s > 0 && a.parametric_period_s <= a.window_s * (1 + 1e-12));
+    ck_assert_msg(a.repeat_rel < 1e-9, "Floquet condition after pass 2: %g", a.repeat_rel);
+    ck_assert(max_dev(&a) > 1e-3);
+    cfg.solver = GQ_LS_SOLVER_ARKODE;
+    cfg.rtol = 1e-9;
+    cfg.atol = 1e-15;
+    run(&c, m, &cfg, &b);
+    ck_assert_int_eq(b.floquet, 0);
+    ck_assert_msg(max_diff(&a, &b) < 2e-5, "Floquet vs ARKODE: %g", max_diff(&a, &b));
+    /* the window is whole hunting periods: the record's last sample is its first */
+    double fbig = 0, dmax = 0;
+    for (int e = 0; e < a.n_mesh; e++) {
+        fbig = fmax(fbig, fabs(a.F_N[e]));
+        dmax = fmax(dmax, fabs(a.F_N[(size_t)(a.nt - 1) * a.n_mesh + e] - a.F_N[e]));
+    }
+    ck_assert_msg(dmax < 1e-9 * fbig, "periodic record: %g of %g", dmax, fbig);
+    gq_ls_dynamic_out_clear(&a);
+    gq_ls_dynamic_out_clear(&b);
+    gq_model_free(m);
+}
+END_TEST
+
+/* Superposition: the basis of one run, combined at random phases and
+** another torque, equals a direct run with those inputs. */
+START_TEST(test_superposition)
+{
+    gq_case c;
+    gq_ls_dynamic_cfg cfg;
+    tv_case(&c, &cfg);
+    gq_model *m = build(&c);
+    gq_ls_dynamic_out a, b;
+    run(&c, m, &cfg, &a);
+    const ls_basis *bs = a.basis;
+    ck_assert_ptr_nonnull(bs);
+    ck_assert_int_eq(bs->nsrc, 5);
+    double phi[GQ_ERR_MAX_SOURCES];
+    unsigned long long x = 88172645463325252ull;
+    for (int s = 0; s < bs->nsrc; s++) {
+        x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+        phi[s] = 2 * GQ_PI * (double)(x >> 11) / 9007199254740992.0;
+    }
+    double T1 = 0.6 * c.input_torque_Nm;
+    double *F = calloc((size_t)a.nt * a.n_mesh, sizeof(double));
+    ck_assert_ptr_nonnull(F);
+    gq_ls_floquet_forces(bs, phi, T1 / c.input_torque_Nm, a.nt, F);
+    gq_errors_set_phases(&cfg.errors, bs->src, bs->nsrc, phi);
+    c.input_torque_Nm = T1;
+    run(&c, m, &cfg, &b);
+    ck_assert_int_eq(b.nt, a.nt);
+    double fbig = 0, dmax = 0;
+    for (size_t k = 0; k < (size_t)a.nt * a.n_mesh; k++) {
+        fbig = fmax(fbig, fabs(b.F_N[k]));
+        dmax = fmax(dmax, fabs(F[k] - b.F_N[k]));
+    }
+    ck_assert_msg(dmax < 1e-9 * fbig, "superposition vs direct: %g of %g", dmax, fbig);
+    free(F);
+    gq_ls_dynamic_out_clear(&a);
+    gq_ls_dynamic_out_clear(&b);
+    gq_model_free(m);
+}
+END_TEST
+
+static double res_scalar(const gq_results *r, const char *k)
+{
+    const gq_value *v = gq_results_get(r, k);
+    ck_assert_msg(v && v->data, "missing %s", k);
+    return v->data[0];
+}
+
+static void res_pair(const gq_results *r, const char *k, double out[2])
+{
+    const gq_value *v = gq_results_get(r, k);
+    ck_assert_msg(v && v->data && v->nrow * v->ncol == 2, "missing %s", k);
+    out[0] = v->data[0];
+    out[1] = v->data[1];
+}
+
+/* The reachable sets through the analysis: the case's value inside the
+** reached range, the reached range inside the rigorous outer bound, and
+** every sampled admissible input (random phases, torques of the range)
+** inside the outer bound; u_num published and shrinking with the step. */
+START_TEST(test_reachable_and_unum)
+{
+    gq_case c;
+    gq_ls_dynamic_cfg cfg;
+    tv_case(&c, &cfg);
+    gq_model *m = build(&c);
+    cfg.intervals = 1;
+    cfg.interval_max_eval = 16;
+    cfg.estimate_unum = 1;
+    cfg.substeps = 6;   /* above the automatic minimum (|lambda|_max h <= 0.4) */
+    cfg.torque_range_Nm[0] = 30;
+    cfg.torque_range_Nm[1] = 80;
+    gq_results *res = gq_results_alloc();
+    gq_error err;
+    gq_error_clear(&err);
+    int rc = gq_analysis_loadshare_dynamic.run(&c, m, &cfg, res, &err);
+    ck_assert_msg(rc == GQ_OK, "run: %s", err.msg);
+    static const char *const q[] = {"s1_max", "s1_sun_max", "s1_ring_max", "s1_sun_pi_1", "s1_ring_pi_3", NULL};
+    double in[5][2], out[5][2];
+    for (int a = 0; q[a]; a++) {
+        char k[96];
+        snprintf(k, sizeof k, "loadshare_dynamic.%s", q[a]);
+        double v = res_scalar(res, k);
+        snprintf(k, sizeof k, "loadshare_dynamic.%s_reachable", q[a]);
+        res_pair(res, k, in[a]);
+        snprintf(k, sizeof k, "loadshare_dynamic.%s_reachable_outer", q[a]);
+        res_pair(res, k, out[a]);
+        ck_assert(in[a][0] <= v && v <= in[a][1]);
+        ck_assert(out[a][0] <= in[a][0] && in[a][1] <= out[a][1]);
+        ck_assert_msg(in[a][1] > in[a][0], "%s: the inputs must move it", q[a]);
+        snprintf(k, sizeof k, "loadshare_dynamic.%s.u_num", q[a]);
+        double u1 = res_scalar(res, k);
+        ck_assert(u1 >= 0 && u1 < 1e-3);
+    }
+    double u1 = res_scalar(res, "loadshare_dynamic.s1_max.u_num");
+    gq_results_free(res);
+    /* sampled admissible inputs lie inside the outer bound */
+    unsigned long long x = 0x9E3779B97F4A7C15ull;
+    double T0 = c.input_torque_Nm;
+    for (int k = 0; k < 3; k++) {
+        gq_ls_dynamic_cfg ck = cfg;
+        ck.intervals = 0;
+        ck.estimate_unum = 0;
+        gq_err_source src[GQ_ERR_MAX_SOURCES];
+        int ns = gq_errors_sources(&ck.errors, src);
+        double phi[GQ_ERR_MAX_SOURCES];
+        for (int s = 0; s < ns; s++) {
+            x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+            phi[s] = 2 * GQ_PI * (double)(x >> 11) / 9007199254740992.0;
+        }
+        gq_errors_set_phases(&ck.errors, src, ns, phi);
+        gq_case cc = c;
+        cc.input_torque_Nm = k == 0 ? 30 : k == 1 ? 80 : T0;
+        gq_ls_dynamic_out o;
+        run(&cc, m, &ck, &o);
+        double qv[5] = {o.pi_max[0], 1, 1, o.pi[0][0][0], o.pi[0][1][2]};
+        for (int i = 0; i < 3; i++) {
+            qv[1] = fmax(qv[1], o.pi[0][0][i]);
+            qv[2] = fmax(qv[2], o.pi[0][1][i]);
+        }
+        for (int a = 0; a < 5; a++)
+            ck_assert_msg(out[a][0] - 1e-9 <= qv[a] && qv[a] <= out[a][1] + 1e-9, "%s = %.9g outside [%.9g, %.9g]",
+                          q[a], qv[a], out[a][0], out[a][1]);
+        gq_ls_dynamic_out_clear(&o);
+    }
+    /* u_num shrinks with the step */
+    cfg.intervals = 0;
+    cfg.substeps = 12;
+    res = gq_results_alloc();
+    rc = gq_analysis_loadshare_dynamic.run(&c, m, &cfg, res, &err);
+    ck_assert_msg(rc == GQ_OK, "run: %s", err.msg);
+    double u2 = res_scalar(res, "loadshare_dynamic.s1_max.u_num");
+    ck_assert_msg(u2 < u1, "u_num: %g at the step, %g at half of it", u1, u2);
+    gq_results_free(res);
+    gq_model_free(m);
+}
+END_TEST
+
 Suite *suite_lsdyn(void)
 {
     Suite *s = suite_create("lsdyn");
@@ -467,6 +668,12 @@ Suite *suite_lsdyn(void)
     tcase_add_test(tc, test_window_and_convergence);
     tcase_add_test(tc, test_shooting_vs_direct);
     tcase_add_test(tc, test_intervals);
+    suite_add_tcase(s, tc);
+    tc = tcase_create("floquet");
+    tcase_set_timeout(tc, 300);
+    tcase_add_test(tc, test_floquet_vs_arkode);
+    tcase_add_test(tc, test_superposition);
+    tcase_add_test(tc, test_reachable_and_unum);
     suite_add_tcase(s, tc);
     return s;
 }

@@ -1,0 +1,102 @@
+/*
+** loadshare_dyn.h -- private to the dynamic load-sharing analysis: the
+** assembled first-order system of eq. 15 with errors (loadshare_dynamic.c)
+** that both solvers integrate, ARKODE's adaptive Dormand-Prince 5(4) and the
+** Floquet solver of loadshare_floquet.c.
+*/
+#ifndef GQ_LOADSHARE_DYN_H
+#define GQ_LOADSHARE_DYN_H
+
+#include <complex.h>
+
+#include "gq_loadshare.h"
+#include "gq_model.h"
+
+/* A lateral support of a central member in a frame turning relative to the
+** carrier frame (see the top of this file). */
+typedef struct rot_support {
+    int ix;                 /* x coordinate; y is ix + 1 */
+    double kx, ky;          /* N/m in the support's own axes */
+    double cx, cy;          /* N s/m */
+    double rate_rad_s;      /* rate of the support frame relative to the carrier frame */
+    gq_frac rate;           /* the same, cycles per input revolution (exact) */
+} rot_support;
+
+typedef struct dyn {
+    const gq_model *m;
+    int n, nm, ncls;
+    double *A;        /* n x n row-major: M^-1 (K_b' + K_w) */
+    double *B;        /* n x n row-major: M^-1 (C_b + G), supports only */
+    /* the same, compressed by rows over the pair [q, q'] (the model is sparse:
+    ** block-diagonal stages plus couplings) */
+    int *rp, *ci;     /* row pointers (n + 1), column indices into y = [q, q'] */
+    double *cv;       /* values */
+    double *minv;     /* diagonal of M^-1 */
+    double *Fm;       /* M^-1 F */
+    double complex *D;
+    const double *nu;
+    double w_in;      /* input speed, rad/s */
+    double tscale;    /* time factor for the stiffness curves (speed scale) */
+    double *cm;       /* mesh dashpots, N s/m */
+    double *delta, *ddelta;
+    int nrot;
+    rot_support rot[3 * GQ_MAX_STAGES];
+    /* the integrated state is z = y - ys, ys = [q_s, 0] the static displacement
+    ** without errors: the torsional wind-up (large u) is taken out, so the
+    ** relative tolerance applies to the motion about it, not to the wind-up */
+    double *ys, *yfull, *zb;
+} dyn;
+
+/* ------------------------------------------------ Floquet solver */
+
+/* One forced right-hand side of the superposition: the input torque (real,
+** src = LS_GROUP_TORQUE), or the mesh-line errors of one error class of one
+** source, Delta_n(t) = Re(D_n exp(i nu w t)) (src >= 0: the source index, its
+** phase free; LS_GROUP_FIXED: errors without a free phase, the pin-hole
+** errors). */
+enum { LS_GROUP_TORQUE = -2, LS_GROUP_FIXED = -1 };
+typedef struct ls_group {
+    int src;
+    double nu;                  /* rate, rad per input rad */
+    double complex *D;          /* n_mesh mesh-line amplitudes, m (NULL for the torque) */
+} ls_group;
+
+/* The periodic steady state of every group over the parametric period Tp
+** (the common period of the meshes and the anisotropic turning supports):
+** the transmitted mesh force of group g at sample p (time p dt) is
+** P[(g np + p) n_mesh + e]; the steady state repeats as P(t + Tp) = mu_g P(t),
+** mu_g = exp(i nu_g w Tp) (torque: mu = 1, P real). */
+typedef struct ls_basis {
+    int ng, n_mesh, nsrc;
+    ls_group *g;
+    double complex *Dstore;
+    gq_err_source src[GQ_ERR_MAX_SOURCES];
+    double phase0_rad[GQ_ERR_MAX_SOURCES];  /* the case's phases */
+    double torque0_Nm;
+    long np;
+    double Tp_s, dt_s, w_in;
+    int substeps;               /* integration steps per stride output samples */
+    int stride;                 /* 1: every output sample; 2: every other (the step-halving estimate) */
+    double complex *mu;         /* ng */
+    double complex *P;          /* ng x np x n_mesh */
+    double periodic_rel;        /* max |X(Tp) - mu X(0)| / max |X(0)| of the second pass */
+    long n_steps, n_rhs;        /* per column, both passes */
+    int n_cols;                 /* integrated columns, both passes */
+} ls_basis;
+
+/* Build the basis (np % stride == 0; with stride 2 only the even samples of
+** P are filled): monodromy and particular solutions over [0, Tp] (pass 1),
+** the periodic initial states (LAPACK zgesv), the steady states over [0, Tp]
+** (pass 2). sign: transmitted-load signs of the meshes (gq_ls_static). */
+int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k, const double *sign,
+                        double torque_Nm, double Tp_s, long np, int substeps, int stride, ls_basis *b,
+                        gq_error *err);
+void gq_ls_floquet_free(ls_basis *b);
+
+/* Mesh forces F[p * n_mesh + e], p = 0..nt-1 (time p dt, over as many
+** parametric periods as nt asks) for the source phases phase_rad[nsrc] and
+** the input torque torque_factor x the basis torque. */
+void gq_ls_floquet_forces(const ls_basis *b, const double *phase_rad, double torque_factor, long nt,
+                          double *F);
+
+#endif

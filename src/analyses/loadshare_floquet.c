@@ -1,0 +1,407 @@
+/*
+** loadshare_floquet.c -- the periodic steady state of the dynamic
+** load-sharing model (eq. 15 with the errors of eq. 24-26) by Floquet theory
+** and superposition; the default solver of loadshare_dynamic.c.
+**
+** The model is LINEAR with periodic coefficients: y' = A(t) y + f(t), A of
+** period Tp (the common period of every mesh stiffness curve and of every
+** anisotropic support turning relative to its carrier), and f a sum of
+**     f_T(t)                       the input torque (with A(t), period Tp),
+**     Re(e^{i phi_s} g_s(t) e^{i nu_s w t})  one error source s (eq. 24-26),
+** g_s of period Tp (the mesh stiffness times the source's mesh-line phasors
+** D_s, gq_errors_phasors_split) and nu_s the rate of its error class. By
+** linearity the response to any phases phi_s and any torque T is
+**     y(t) = (T / T0) y_T(t) + sum_s Re(e^{i phi_s} Y_s(t)),
+** Y_s the complex response to g_s e^{i nu_s w t}. The steady state of each
+** is exact over one Tp (Floquet): with Phi the monodromy matrix over [0, Tp]
+** and Y_p the response from rest, Y(Tp) = Phi Y(0) + Y_p(Tp); periodicity in
+** the Floquet sense, Y(Tp) = mu Y(0) with mu = e^{i nu w Tp}, gives
+**     (mu I - Phi) Y(0) = Y_p(Tp)            (LAPACK zgesv; mu = 1: torque),
+** and then Y(t + m Tp) = mu^m Y(t): the steady state over the whole system
+** period (20 Tp on the flagship) is the first Tp's record times mu^m. No
+** transient is integrated and nothing is left to decay: the steady state is
+** exact up to the integration error over one Tp (the slowest decay time of
+** the flagship, 1 s, is 11 Tp, so marching would need ~15 decay times).
+**
+** Integration: the classical 4th-order Runge-Kutta scheme with FIXED steps on
+** a block of columns (pass 1: the 2n columns of Phi and every forced
+** column; pass 2: the forced columns from their periodic initial state). The
+** mesh stiffness is the linear interpolation of 256 samples per mesh cycle
+** (gq_model_mesh_k): its derivative jumps at every sample, by far the most
+** at the four samples around each change of the number of tooth pairs. The
+** step grid holds the output samples, substeps uniform steps between two of
+** them, and every such large kink of every mesh (|second difference| > 5 %
+** of the curve's range): between two grid points the coefficients are
+** smooth but for the small kinks of the curve's smooth parts. Why a fixed
+** step and not ARKODE: (1) the kinks are known in advance, so the steps can
+** be placed on them, which an error-controlled scheme can only find by
+** rejecting steps; (2) one step advances 2n + ~20 right-hand sides at once
+** (the monodromy and the superposed responses), a matrix of columns that
+** shares every coefficient evaluation, where ARKODE integrates one state
+** vector; (3) the accuracy is measured, not controlled: the analysis runs the
+** basis at the step and at twice the step and publishes the difference of
+** every coefficient as its numerical uncertainty (u_num, step halving). The
+** adaptive ARKODE path stays as the cross-check ([loadshare] dynamic_solver
+** = arkode, and gearqual run --nightly). Pure: no I/O.
+**
+** Floquet (1883); for the periodic boundary condition of a linear periodic
+** system see e.g. Nayfeh & Balachandran, Applied Nonlinear Dynamics (1995),
+** sec. 3.3.
+*/
+#include <lapacke.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gq_loadshare.h"
+#include "loadshare_dyn.h"
+
+/* The two loops that carry the cost, built for AVX2+FMA as well where the
+** compiler can dispatch at load time (GCC's target_clones); the default
+** clone is the portable build. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#define GQ_HOT __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"), optimize("O3")))
+#else
+#define GQ_HOT
+#endif
+
+/* a block of columns: Y[r * nc + c], rows r < n the displacements, n..2n-1 the rates */
+typedef struct blk {
+    const dyn *d;
+    int n, nc;
+    int c0;                    /* first forced column (the columns before are homogeneous) */
+    int ng;
+    const ls_group *g;         /* forced groups: the torque 1 column, the others 2 (Re, Im) */
+    int *gcol;                 /* first column of each group */
+    double *s, *sv, *f;        /* nc each */
+    double complex *ph;        /* per group e^{i nu w t} */
+} blk;
+
+static double bdot1(const gq_mesh *ms, const double *Y, int nc, int c)
+{
+    double v = 0;
+    for (int a = 0; a < ms->nnz; a++) v += ms->coef[a] * Y[(size_t)ms->idx[a] * nc + c];
+    return v;
+}
+
+/* Yd = A(t) Y + f(t) for every column. */
+GQ_HOT static void blk_rhs(blk *b, double t, const double *kv, const double *Y, double *Yd)
+{
+    const dyn *d = b->d;
+    int n = b->n, nc = b->nc;
+    memcpy(Yd, Y + (size_t)n * nc, sizeof(double) * (size_t)n * nc);
+    for (int r = 0; r < n; r++) {
+        double *acc = Yd + (size_t)(n + r) * nc;
+        for (int c = 0; c < nc; c++) acc[c] = 0;
+        for (int a = d->rp[r]; a < d->rp[r + 1]; a++) {
+            const double *yr = Y + (size_t)d->ci[a] * nc, v = d->cv[a];
+#pragma omp simd
+            for (int c = 0; c < nc; c++) acc[c] -= v * yr[c];
+        }
+    }
+    for (int g = 0; g < b->ng; g++)
+        if (b->g[g].src != LS_GROUP_TORQUE) b->ph[g] = cexp(I * b->g[g].nu * d->w_in * t);
+        else
+            for (int r = 0; r < n; r++)
+                if (d->Fm[r] != 0) Yd[(size_t)(n + r) * nc + b->gcol[g]] += d->Fm[r];
+    double *s = b->s, *sv = b->sv, *f = b->f;
+    for (int e = 0; e < d->nm; e++) {
+        const gq_mesh *ms = &d->m->mesh[e];
+        double k = kv[e], cm = d->cm[e];
+        for (int c = 0; c < nc; c++) s[c] = sv[c] = 0;
+        for (int a = 0; a < ms->nnz; a++) {
+            const double *q = Y + (size_t)ms->idx[a] * nc, *v = Y + (size_t)(n + ms->idx[a]) * nc;
+            double cf = ms->coef[a];
+#pragma omp simd
+            for (int c = 0; c < nc; c++) { s[c] += cf * q[c]; sv[c] += cf * v[c]; }
+        }
+#pragma omp simd
+        for (int c = 0; c < nc; c++) f[c] = -k * s[c] - cm * sv[c];
+        /* the errors: k Delta + c Delta' (eq. 26) */
+        for (int g = 0; g < b->ng; g++) {
+            if (b->g[g].src == LS_GROUP_TORQUE) continue;
+            double complex z = b->g[g].D[e] * b->ph[g], zd = I * b->g[g].nu * d->w_in * z;
+            int c = b->gcol[g];
+            f[c] += k * creal(z) + cm * creal(zd);
+            f[c + 1] += k * cimag(z) + cm * cimag(zd);
+        }
+        for (int a = 0; a < ms->nnz; a++) {
+            double w = d->minv[ms->idx[a]] * ms->coef[a];
+            double *acc = Yd + (size_t)(n + ms->idx[a]) * nc;
+#pragma omp simd
+            for (int c = 0; c < nc; c++) acc[c] += w * f[c];
+        }
+    }
+    /* supports turning relative to the carrier: K(t), C(t) of loadshare_dyn.h */
+    for (int a = 0; a < d->nrot; a++) {
+        const rot_support *r = &d->rot[a];
+        double kb = 0.5 * (r->kx + r->ky), dk = 0.5 * (r->kx - r->ky);
+        double cb = 0.5 * (r->cx + r->cy), dc = 0.5 * (r->cx - r->cy);
+        double c2 = 1, s2 = 0, rt = r->rate_rad_s;
+        if (dk != 0 || dc != 0) { c2 = cos(2.0 * rt * t); s2 = sin(2.0 * rt * t); }
+        double kxx = kb + dk * c2, kxy = dk * s2, kyy = kb - dk * c2;
+        double cxx = cb + dc * c2, cxy = dc * s2, cyy = cb - dc * c2;
+        double mx = d->minv[r->ix], my = d->minv[r->ix + 1];
+        const double *qx = Y + (size_t)r->ix * nc, *qy = qx + nc;
+        const double *vx = Y + (size_t)(n + r->ix) * nc, *vy = vx + nc;
+        double *ax = Yd + (size_t)(n + r->ix) * nc, *ay = ax + nc;
+#pragma omp simd
+        for (int c = 0; c < nc; c++) {
+            double ux = vx[c] + rt * qy[c], uy = vy[c] - rt * qx[c];
+            ax[c] -= mx * (kxx * qx[c] + kxy * qy[c] + cxx * ux + cxy * uy);
+            ay[c] -= my * (kxy * qx[c] + kyy * qy[c] + cxy * ux + cyy * uy);
+        }
+    }
+}
+
+/* The mesh stiffness over one step [t, t + h] as the quadratic with its
+** first three moments (the L2 projection on the step, Legendre P0..P2),
+** evaluated at t, t + h/2, t + h: kq[3 * e + 0..2]. The curve is piecewise
+** linear between its samples; the moments are exact (2-point Gauss-Legendre
+** on every linear piece, exact for the cubic integrands). */
+static void mesh_k_step(const dyn *d, double t, double h, double *kq)
+{
+    static const double gx = 0.57735026918962576451;   /* 1/sqrt(3) */
+    const gq_model *m = d->m;
+    for (int e = 0; e < d->nm; e++) {
+        const gq_mesh *me = &m->mesh[e];
+        if (!me->curve_N_per_m || me->ncurve <= 0) {
+            kq[3 * e] = kq[3 * e + 1] = kq[3 * e + 2] = me->k_mean_N_per_m;
+            continue;
+        }
+        double f = m->f_mesh_hz[me->stage] * d->tscale, ns = me->ncurve;
+        /* sample nodes in (t, t + h): x = (f t + phase) ns integer */
+        double x0 = (f * t + me->phase_cycles) * ns, x1 = (f * (t + h) + me->phase_cycles) * ns;
+        double a0 = 0, a1 = 0, a2 = 0, xa = x0;
+        while (xa < x1) {
+            double xb = floor(xa) + 1.0;
+            if (xb > x1) xb = x1;
+            double xm = 0.5 * (xa + xb), xh = 0.5 * (xb - xa);
+            for (int g = -1; g <= 1; g += 2) {
+                double x = xm + g * gx * xh;
+                double k = gq_model_mesh_k(m, e, (x / ns - me->phase_cycles) / f / d->tscale);
+                double u = 2.0 * (x - x0) / (x1 - x0) - 1.0, w = xh / (x1 - x0);   /* du/2 */
+                a0 += w * k;
+                a1 += w * k * u;
+                a2 += w * k * 0.5 * (3.0 * u * u - 1.0);
+            }
+            xa = xb;
+        }
+        /* Legendre coefficients c_j = (2j + 1)/2 int_{-1}^{1} k P_j du; the sums are int/2 */
+        double c0 = a0, c1 = 3.0 * a1, c2 = 5.0 * a2;
+        kq[3 * e] = c0 - c1 + c2;
+        kq[3 * e + 1] = c0 - 0.5 * c2;
+        kq[3 * e + 2] = c0 + c1 + c2;
+    }
+}
+
+void gq_ls_floquet_free(ls_basis *b)
+{
+    if (!b) return;
+    free(b->g); free(b->Dstore); free(b->mu); free(b->P);
+    memset(b, 0, sizeof *b);
+}
+
+/* RK4 with fixed steps h = dt / substeps over [0, np dt]; the mesh
+** stiffness of each step is its moment-matched quadratic (mesh_k_step). At
+** every output sample, when P is given, the transmitted mesh forces of every
+** group (eq. 32-33, with the stiffness at the sample). */
+GQ_HOT static void blk_march(blk *b, long np, int substeps, int stride, double dt, double *Y, double *wk,
+                             double *kq, double *kv, const double *sign, double complex *P, int ngrp_out)
+{
+    const dyn *d = b->d;
+    size_t N = (size_t)2 * b->n * b->nc;
+    double *k1 = wk, *k2 = wk + N, *k3 = wk + 2 * N, *k4 = wk + 3 * N, *yt = wk + 4 * N;
+    double h = dt * stride / substeps;
+    long nstep = np / stride * substeps;
+    int nm = d->nm;
+    for (long s = 0; s <= nstep; s++) {
+        double t = s * h;
+        if (P && s % substeps == 0 && s < nstep) {
+            long p = s / substeps * stride;
+            for (int g = 0; g < ngrp_out; g++) {
+                int c = b->gcol[g];
+                double complex ph = b->g[g].src == LS_GROUP_TORQUE ? 0 : cexp(I * b->g[g].nu * d->w_in * t);
+                for (int e = 0; e < nm; e++) {
+                    const gq_mesh *ms = &d->m->mesh[e];
+                    double k = gq_model_mesh_k(d->m, e, t * d->tscale);
+                    double complex v;
+                    if (b->g[g].src == LS_GROUP_TORQUE) v = bdot1(ms, Y, b->nc, c);
+                    else v = bdot1(ms, Y, b->nc, c) + I * bdot1(ms, Y, b->nc, c + 1) - b->g[g].D[e] * ph;
+                    P[((size_t)g * np + p) * nm + e] = sign[e] * k * v;   /* eq. 32-33 */
+                }
+            }
+        }
+        if (s == nstep) break;
+        mesh_k_step(d, t, h, kq);
+        for (int e = 0; e < nm; e++) kv[e] = kq[3 * e];
+        blk_rhs(b, t, kv, Y, k1);
+        for (size_t a = 0; a < N; a++) yt[a] = Y[a] + 0.5 * h * k1[a];
+        for (int e = 0; e < nm; e++) kv[e] = kq[3 * e + 1];
+        blk_rhs(b, t + 0.5 * h, kv, yt, k2);
+        for (size_t a = 0; a < N; a++) yt[a] = Y[a] + 0.5 * h * k2[a];
+        blk_rhs(b, t + 0.5 * h, kv, yt, k3);
+        for (size_t a = 0; a < N; a++) yt[a] = Y[a] + h * k3[a];
+        for (int e = 0; e < nm; e++) kv[e] = kq[3 * e + 2];
+        blk_rhs(b, t + h, kv, yt, k4);
+        for (size_t a = 0; a < N; a++) Y[a] += h / 6.0 * (k1[a] + 2.0 * (k2[a] + k3[a]) + k4[a]);
+    }
+}
+
+/* The forced groups of an error set: the torque, then every error class of
+** the fixed errors and of each source with a nonzero phasor. */
+static int make_groups(const dyn *d, const gq_errors *e, const gq_kinematics *k, ls_basis *b)
+{
+    const gq_model *m = d->m;
+    int nm = m->n_mesh, ncls = GQ_ERR_NCLASS(m->n_stages);
+    b->nsrc = gq_errors_sources(e, b->src);
+    for (int s = 0; s < b->nsrc; s++) b->phase0_rad[s] = gq_errors_source_ecc((gq_errors *)e, &b->src[s])->phase_rad;
+    size_t blkn = (size_t)nm * ncls;
+    double complex *Df = gq_calloc(blkn, sizeof(double complex));
+    double complex *Ds = gq_calloc(blkn * (b->nsrc > 0 ? b->nsrc : 1), sizeof(double complex));
+    int maxg = 1 + ncls * (1 + b->nsrc);
+    b->g = gq_calloc((size_t)maxg, sizeof(ls_group));
+    b->Dstore = gq_calloc((size_t)maxg * nm, sizeof(double complex));
+    if (!Df || !Ds || !b->g || !b->Dstore) { free(Df); free(Ds); return GQ_ENOMEM; }
+    gq_errors_phasors_split(e, m, k, b->src, b->nsrc, Df, Ds);
+    b->ng = 1;
+    b->g[0].src = LS_GROUP_TORQUE;
+    for (int s = -1; s < b->nsrc; s++) {
+        const double complex *D = s < 0 ? Df : Ds + (size_t)s * blkn;
+        for (int c = 0; c < ncls; c++) {
+            int any = 0;
+            for (int n = 0; n < nm; n++) any |= D[(size_t)n * ncls + c] != 0;
+            if (!any) continue;
+            ls_group *g = &b->g[b->ng];
+            g->src = s < 0 ? LS_GROUP_FIXED : s;
+            g->nu = k->nu[c];
+            g->D = b->Dstore + (size_t)b->ng * nm;
+            for (int n = 0; n < nm; n++) g->D[n] = D[(size_t)n * ncls + c];
+            b->ng++;
+        }
+    }
+    free(Df);
+    free(Ds);
+    return GQ_OK;
+}
+
+int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k, const double *sign,
+                        double torque_Nm, double Tp_s, long np, int substeps, int stride, ls_basis *b,
+                        gq_error *err)
+{
+    memset(b, 0, sizeof *b);
+    int n = d->n, n2 = 2 * n, nm = d->nm, rc;
+    double *kq = NULL, *kv = NULL, *Y = NULL, *wk = NULL, *s = NULL, *Y0 = NULL, *Yst = NULL;
+    double complex *Z = NULL, *Zr = NULL, *ph = NULL;
+    lapack_int *ipiv = NULL;
+    b->n_mesh = nm;
+    b->np = np;
+    b->Tp_s = Tp_s;
+    b->dt_s = Tp_s / (double)np;
+    b->w_in = d->w_in;
+    b->substeps = substeps;
+    b->stride = stride;
+    b->torque0_Nm = torque_Nm;
+    if ((rc = make_groups(d, e, k, b))) goto nomem;
+    int ng = b->ng, nf = 1 + 2 * (ng - 1);      /* forced columns */
+    int *gcol1 = gq_calloc((size_t)ng, sizeof(int)), *gcol2 = gq_calloc((size_t)ng, sizeof(int));
+    int nc1 = n2 + nf, nc2 = nf;
+    size_t N1 = (size_t)n2 * nc1;
+    Y = gq_calloc(N1, sizeof(double));
+    kq = gq_calloc(3 * (size_t)nm, sizeof(double));
+    kv = gq_calloc((size_t)nm, sizeof(double));
+    wk = gq_calloc(5 * N1, sizeof(double));
+    s = gq_calloc(3 * (size_t)nc1, sizeof(double));
+    b->mu = gq_calloc((size_t)ng, sizeof(double complex));
+    b->P = gq_calloc((size_t)ng * np * nm, sizeof(double complex));
+    Z = gq_calloc((size_t)n2 * n2, sizeof(double complex));
+    Zr = gq_calloc((size_t)n2, sizeof(double complex));
+    ipiv = gq_calloc((size_t)n2, sizeof(lapack_int));
+    ph = gq_calloc((size_t)ng, sizeof(double complex));
+    Y0 = gq_calloc((size_t)n2 * nc2, sizeof(double));
+    Yst = gq_calloc((size_t)n2 * nc2, sizeof(double));
+    if (!gcol1 || !gcol2 || !kq || !kv || !Y || !wk || !s || !b->mu || !b->P || !Z || !Zr || !ipiv || !ph || !Y0 || !Yst) {
+        free(gcol1); free(gcol2);
+        goto nomem;
+    }
+    for (int g = 0, c = 0; g < ng; g++) {
+        gcol1[g] = n2 + c;
+        gcol2[g] = c;
+        c += g == 0 ? 1 : 2;
+    }
+    /* pass 1: Phi (identity start) and the forced columns from rest */
+    for (int r = 0; r < n2; r++) Y[(size_t)r * nc1 + r] = 1.0;
+    blk b1 = {d, n, nc1, n2, ng, b->g, gcol1, s, s + nc1, s + 2 * nc1, ph};
+    blk_march(&b1, np, substeps, stride, b->dt_s, Y, wk, kq, kv, sign, NULL, 0);
+    /* periodic initial states: (mu I - Phi) Y0 = Yp(Tp) */
+    for (int g = 0; g < ng && !rc; g++) {
+        double complex mu = g == 0 ? 1.0 : cexp(I * b->g[g].nu * d->w_in * Tp_s);
+        b->mu[g] = mu;
+        for (int r = 0; r < n2; r++)
+            for (int c = 0; c < n2; c++)
+                Z[r + (size_t)c * n2] = (r == c ? mu : 0) - Y[(size_t)r * nc1 + c];
+        for (int r = 0; r < n2; r++)
+            Zr[r] = Y[(size_t)r * nc1 + gcol1[g]] + (g ? I * Y[(size_t)r * nc1 + gcol1[g] + 1] : 0);
+        lapack_int info = LAPACKE_zgesv(LAPACK_COL_MAJOR, n2, 1, (lapack_complex_double *)Z, n2, ipiv,
+                                        (lapack_complex_double *)Zr, n2);
+        if (info != 0) {
+            rc = gq_error_set(err, GQ_ENUMERIC, NULL, 0, NULL,
+                              "loadshare_dynamic: mu I - Phi is singular (a Floquet multiplier on the unit "
+                              "circle: an undamped or unsupported mode; zgesv info %d)", (int)info);
+            break;
+        }
+        for (int r = 0; r < n2; r++) {
+            Y0[(size_t)r * nc2 + gcol2[g]] = creal(Zr[r]);
+            if (g) Y0[(size_t)r * nc2 + gcol2[g] + 1] = cimag(Zr[r]);
+        }
+    }
+    if (!rc) {
+        /* pass 2: the steady states over [0, Tp], recorded */
+        memcpy(Yst, Y0, sizeof(double) * (size_t)n2 * nc2);
+        blk b2 = {d, n, nc2, 0, ng, b->g, gcol2, s, s + nc2, s + 2 * nc2, ph};
+        blk_march(&b2, np, substeps, stride, b->dt_s, Yst, wk, kq, kv, sign, b->P, ng);
+        /* the Floquet condition after pass 2: Y(Tp) = mu Y(0) */
+        double dmax = 0, ymax = 0;
+        for (int g = 0; g < ng; g++)
+            for (int r = 0; r < n2; r++) {
+                double complex y0 = Y0[(size_t)r * nc2 + gcol2[g]] + (g ? I * Y0[(size_t)r * nc2 + gcol2[g] + 1] : 0);
+                double complex yT = Yst[(size_t)r * nc2 + gcol2[g]] + (g ? I * Yst[(size_t)r * nc2 + gcol2[g] + 1] : 0);
+                if (cabs(yT - b->mu[g] * y0) > dmax) dmax = cabs(yT - b->mu[g] * y0);
+                if (cabs(y0) > ymax) ymax = cabs(y0);
+            }
+        b->periodic_rel = ymax > 0 ? dmax / ymax : 0;
+        b->n_steps = 2 * (np / stride) * substeps;
+        b->n_rhs = 4 * b->n_steps;
+        b->n_cols = nc1 + nc2;
+    }
+    free(gcol1); free(gcol2);
+    goto out;
+nomem:
+    rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
+out:
+    free(kq); free(kv); free(Y); free(wk); free(s); free(Z); free(Zr); free(ipiv); free(ph); free(Y0); free(Yst);
+    if (rc) gq_ls_floquet_free(b);
+    return rc;
+}
+
+void gq_ls_floquet_forces(const ls_basis *b, const double *phase_rad, double torque_factor, long nt,
+                          double *F)
+{
+    int nm = b->n_mesh;
+    double complex w[1 + GQ_ERR_MAX_CLASS * (1 + GQ_ERR_MAX_SOURCES)];
+    for (long p = 0; p < nt; p++) {
+        long mper = p / b->np, pp = p % b->np;
+        if (pp == 0)   /* the weights of this parametric period: e^{i phi} mu^m */
+            for (int g = 1; g < b->ng; g++)
+                w[g] = cexp(I * ((b->g[g].src >= 0 ? phase_rad[b->g[g].src] : 0.0) +
+                                   b->g[g].nu * b->w_in * b->Tp_s * (double)mper));
+        double *Fp = F + (size_t)p * nm;
+        const double complex *P0 = b->P + (size_t)pp * nm;
+        for (int e = 0; e < nm; e++) Fp[e] = torque_factor * creal(P0[e]);
+        for (int g = 1; g < b->ng; g++) {
+            const double complex *Pg = b->P + ((size_t)g * b->np + pp) * nm;
+            double wr = creal(w[g]), wi = cimag(w[g]);
+            for (int e = 0; e < nm; e++) Fp[e] += wr * creal(Pg[e]) - wi * cimag(Pg[e]);
+        }
+    }
+}
