@@ -84,14 +84,14 @@ static double bdot1(const gq_mesh *ms, const double *Y, int nc, int c)
     return v;
 }
 
-/* Yd = A(t) Y + f(t) for every column. */
-GQ_HOT static void blk_rhs(blk *b, double t, const double *kv, const double *Y, double *Yd)
+/* The accelerations Acc (n x nc) of y' = A(t) y + f(t) for every column (the
+** displacement half of y' is the rate half of y: the stepper uses it directly). */
+GQ_HOT static void blk_rhs(blk *b, double t, const double *kv, const double *Y, double *Acc)
 {
     const dyn *d = b->d;
     int n = b->n, nc = b->nc;
-    memcpy(Yd, Y + (size_t)n * nc, sizeof(double) * (size_t)n * nc);
     for (int r = 0; r < n; r++) {
-        double *acc = Yd + (size_t)(n + r) * nc;
+        double *acc = Acc + (size_t)r * nc;
         for (int c = 0; c < nc; c++) acc[c] = 0;
         for (int a = d->rp[r]; a < d->rp[r + 1]; a++) {
             const double *yr = Y + (size_t)d->ci[a] * nc, v = d->cv[a];
@@ -103,7 +103,7 @@ GQ_HOT static void blk_rhs(blk *b, double t, const double *kv, const double *Y, 
         if (b->g[g].src != LS_GROUP_TORQUE) b->ph[g] = cexp(I * b->g[g].nu * d->w_in * t);
         else
             for (int r = 0; r < n; r++)
-                if (d->Fm[r] != 0) Yd[(size_t)(n + r) * nc + b->gcol[g]] += d->Fm[r];
+                if (d->Fm[r] != 0) Acc[(size_t)r * nc + b->gcol[g]] += d->Fm[r];
     double *s = b->s, *sv = b->sv, *f = b->f;
     for (int e = 0; e < d->nm; e++) {
         const gq_mesh *ms = &d->m->mesh[e];
@@ -127,7 +127,7 @@ GQ_HOT static void blk_rhs(blk *b, double t, const double *kv, const double *Y, 
         }
         for (int a = 0; a < ms->nnz; a++) {
             double w = d->minv[ms->idx[a]] * ms->coef[a];
-            double *acc = Yd + (size_t)(n + ms->idx[a]) * nc;
+            double *acc = Acc + (size_t)ms->idx[a] * nc;
 #pragma omp simd
             for (int c = 0; c < nc; c++) acc[c] += w * f[c];
         }
@@ -144,7 +144,7 @@ GQ_HOT static void blk_rhs(blk *b, double t, const double *kv, const double *Y, 
         double mx = d->minv[r->ix], my = d->minv[r->ix + 1];
         const double *qx = Y + (size_t)r->ix * nc, *qy = qx + nc;
         const double *vx = Y + (size_t)(n + r->ix) * nc, *vy = vx + nc;
-        double *ax = Yd + (size_t)(n + r->ix) * nc, *ay = ax + nc;
+        double *ax = Acc + (size_t)r->ix * nc, *ay = ax + nc;
 #pragma omp simd
         for (int c = 0; c < nc; c++) {
             double ux = vx[c] + rt * qy[c], uy = vy[c] - rt * qx[c];
@@ -210,8 +210,10 @@ GQ_HOT static void blk_march(blk *b, long np, int substeps, int stride, double d
                              double *kq, double *kv, const double *sign, double complex *P, int ngrp_out)
 {
     const dyn *d = b->d;
-    size_t N = (size_t)2 * b->n * b->nc;
-    double *k1 = wk, *k2 = wk + N, *k3 = wk + 2 * N, *k4 = wk + 3 * N, *yt = wk + 4 * N;
+    size_t N = (size_t)2 * b->n * b->nc, H = N / 2;
+    /* classical RK4 on [q, v]: the q-stages are the v of the stage before */
+    double *a1 = wk, *a2 = wk + H, *a3 = wk + 2 * H, *a4 = wk + 3 * H, *yt = wk + 4 * H;
+    double *q = Y, *v = Y + H, *qt = yt, *vt = yt + H, *vs = wk + 6 * H;
     double h = dt * stride / substeps;
     long nstep = np / stride * substeps;
     int nm = d->nm;
@@ -234,17 +236,38 @@ GQ_HOT static void blk_march(blk *b, long np, int substeps, int stride, double d
         }
         if (s == nstep) break;
         mesh_k_step(d, t, h, kq);
+        double h2 = 0.5 * h, h6 = h / 6.0;
+        /* stage 1 at (q, v); vs accumulates v + 2 v2 + 2 v3 + v4 for the q update */
         for (int e = 0; e < nm; e++) kv[e] = kq[3 * e];
-        blk_rhs(b, t, kv, Y, k1);
-        for (size_t a = 0; a < N; a++) yt[a] = Y[a] + 0.5 * h * k1[a];
+        blk_rhs(b, t, kv, Y, a1);
+#pragma omp simd
+        for (size_t a = 0; a < H; a++) {
+            qt[a] = q[a] + h2 * v[a];
+            vt[a] = v[a] + h2 * a1[a];
+            vs[a] = v[a] + 2.0 * vt[a];
+        }
         for (int e = 0; e < nm; e++) kv[e] = kq[3 * e + 1];
-        blk_rhs(b, t + 0.5 * h, kv, yt, k2);
-        for (size_t a = 0; a < N; a++) yt[a] = Y[a] + 0.5 * h * k2[a];
-        blk_rhs(b, t + 0.5 * h, kv, yt, k3);
-        for (size_t a = 0; a < N; a++) yt[a] = Y[a] + h * k3[a];
+        blk_rhs(b, t + h2, kv, yt, a2);
+#pragma omp simd
+        for (size_t a = 0; a < H; a++) {
+            qt[a] = q[a] + h2 * vt[a];
+            vt[a] = v[a] + h2 * a2[a];
+            vs[a] += 2.0 * vt[a];
+        }
+        blk_rhs(b, t + h2, kv, yt, a3);
+#pragma omp simd
+        for (size_t a = 0; a < H; a++) {
+            qt[a] = q[a] + h * vt[a];
+            vt[a] = v[a] + h * a3[a];
+            vs[a] += vt[a];
+        }
         for (int e = 0; e < nm; e++) kv[e] = kq[3 * e + 2];
-        blk_rhs(b, t + h, kv, yt, k4);
-        for (size_t a = 0; a < N; a++) Y[a] += h / 6.0 * (k1[a] + 2.0 * (k2[a] + k3[a]) + k4[a]);
+        blk_rhs(b, t + h, kv, yt, a4);
+#pragma omp simd
+        for (size_t a = 0; a < H; a++) {
+            q[a] += h6 * vs[a];
+            v[a] += h6 * (a1[a] + 2.0 * (a2[a] + a3[a]) + a4[a]);
+        }
     }
 }
 
@@ -310,7 +333,7 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
     Y = gq_calloc(N1, sizeof(double));
     kq = gq_calloc(3 * (size_t)nm, sizeof(double));
     kv = gq_calloc((size_t)nm, sizeof(double));
-    wk = gq_calloc(5 * N1, sizeof(double));
+    wk = gq_calloc(7 * N1 / 2 + 1, sizeof(double));
     s = gq_calloc(3 * (size_t)nc1, sizeof(double));
     b->mu = gq_calloc((size_t)ng, sizeof(double complex));
     b->P = gq_calloc((size_t)ng * np * nm, sizeof(double complex));

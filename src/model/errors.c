@@ -136,12 +136,12 @@ static void mesh_phasors(const gq_errors *e, const gq_model *m, const gq_kinemat
         ** by its radial and tangential components at psi_i (as x_c, y_c do
         ** in eq. 10). */
         double dr = s->pin_r_m[i], dt = s->pin_t_m[i];
-        if (s->carrier.e_m != 0) {
-            double a = s->carrier.phase_rad - k->psi_rad[j][i];
-            dr += s->carrier.e_m * cos(a);
-            dt += s->carrier.e_m * sin(a);
-        }
         d[0] += -(b_xi * dr + b_eta * dt);
+        /* the carrier's part as the phasor -E_c e^{i (beta_c - psi_i)} (b_xi - i b_eta):
+        ** its real part is the same offset (class 0 does not turn, only Re counts),
+        ** and it is linear in e^{i beta_c}, as gq_errors_phasors_split needs */
+        if (s->carrier.e_m != 0)
+            d[0] += -s->carrier.e_m * cexp(I * (s->carrier.phase_rad - k->psi_rad[j][i])) * (b_xi - I * b_eta);
     }
 }
 

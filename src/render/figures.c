@@ -860,7 +860,6 @@ static int fig_reachable_dynamic(figctx *x)
     enum { MAXQ = GQ_MAX_STAGES * (1 + 2 * GQ_MAX_PLANETS) };
     double xs[MAXQ], lo[MAXQ], hi[MAXQ], olo[MAXQ], ohi[MAXQ], cv[MAXQ], xr[MAXQ], ref[MAXQ];
     int n = 0, nr = 0, pos = 0;
-    char cap[2600] = "", part[200];
     for (int j = 0; j < x->m->n_stages; j++)
         for (int a = -1; a < 2 * x->m->n_planets[j]; a++) {
             char q[96], key[128];
@@ -878,11 +877,6 @@ static int fig_reachable_dynamic(figctx *x)
             xs[n] = pos; lo[n] = c->reachable[0]; hi[n] = c->reachable[1]; cv[n] = c->computed;
             olo[n] = ov->data[0]; ohi[n] = ov->data[1];
             if (gq_isfinite(c->reference)) { xr[nr] = pos; ref[nr] = c->reference; nr++; }
-            size_t l = strlen(cap);
-            gq_sfmt(part, sizeof part, "%s%d = %s: reached %.4f..%.4f, outer %.4f..%.4f, paper %.4f",
-                    l ? "; " : "", pos, q + strlen("loadshare_dynamic."), lo[n], hi[n], olo[n], ohi[n],
-                    c->reference);
-            gq_sfmt(cap + l, sizeof cap - l, "%s", part);
             n++;
         }
     if (n == 0) return 0;
@@ -906,13 +900,12 @@ static int fig_reachable_dynamic(figctx *x)
     if (!rc) rc = gq_plot_hline(p, 1.0, "equal sharing", NULL);
     gq_plot_legend(p, GQ_LEGEND_NW);
     if (rc) { gq_plot_free(p); return gq_error_set(x->err, rc, NULL, 0, NULL, "dynamic reachable figure"); }
-    char full[3200];
-    gq_sfmt(full, sizeof full, "Dynamic load-sharing coefficients over the model class (every phase of "
-            "every eccentricity and the torque range of model.ini [loadshare], supports as in the model), "
-            "from the superposition of the Floquet basis: the inner bar is the range admissible inputs "
-            "were found to reach, the outer one the triangle-inequality bound no admissible input "
-            "exceeds. A paper value outside the outer bar is reached by no admissible input; between the "
-            "bars it is undecided. %s.", cap);
+    char full[900];
+    gq_sfmt(full, sizeof full, "Dynamic load sharing over the model class (every phase, the torque range of "
+            "[loadshare], supports as in the model): inner bar the range admissible inputs reach, outer "
+            "(left) bar the rigorous bound. Paper outside the outer bar: reached by no input; between the "
+            "bars: undecided. x runs stage by stage: the stage's coefficient, then its sun meshes and its "
+            "ring meshes planet by planet (values: the check table, and this figure's CSV).");
     rc = save_plot(x, p, "loadshare_dynamic_reachable", "loadshare_dynamic", full, FIG_W_IN, 3.4);
     gq_plot_free(p);
     return rc;
