@@ -1702,8 +1702,9 @@ static int dy_run(const gq_case *c, const gq_model *m, const void *cfgv, gq_resu
                     snprintf(names[1 + kind * np + i], sizeof names[0], "Pi_%s%d [-]", kind ? "r" : "s", i + 1);
             for (int a = 0; a < 1 + 2 * np; a++) cols[a] = names[a];
             snprintf(key, sizeof key, "loadshare_dynamic.s%d_pi_running_max", j + 1);
-            snprintf(desc, sizeof desc, "convergence: running maximum of each Pi (eq. 36-37) over the "
-                     "recorded window, stage %d (flat at the end: converged)", j + 1);
+            snprintf(desc, sizeof desc, "convergence: running max of each Pi (eq. 36-37) over the window, "
+                     "stage %d (%s)", j + 1,
+                     o.floquet ? "exact steady state: final at the last rise" : "flat at the end: converged");
             rc = gq_results_put(res, key, "-", desc, o.nconv[j], 1 + 2 * np, o.conv[j], cols, NULL, err);
         }
         /* last time the running maximum rose, as a fraction of the window */
