@@ -144,6 +144,11 @@ int gq_plot_ticks(double lo, double hi, int scale, int target, double *ticks, in
 int gq_png_write_rgb24(const unsigned char *data, int width, int height, int stride,
                        const char *path, gq_error *err);
 
+/* SHA-256 of everything gq_plot_write draws from p (sizes, panels, series
+** data, labels, styles): two plots with the same digest give the same
+** files. */
+void gq_plot_digest(const gq_plot *p, unsigned char out[32]);
+
 /* ---------------------------------------------------- 3-D mode shapes */
 
 typedef struct gq_ms3d gq_ms3d;
@@ -199,8 +204,9 @@ typedef struct gq_figure {
 typedef struct gq_figures {
     int n, cap;
     gq_figure *f;
-    double time_plots_s;     /* wall time spent on plots */
+    double time_plots_s;     /* wall time spent on plots (summed over the jobs) */
     double time_modes_s;     /* wall time spent on 3-D mode shapes */
+    int n_reused;            /* figures drawn ahead and kept (gq_render_figures_cached) */
 } gq_figures;
 
 /* Make every figure the results allow, in fig_dir (created if missing):
@@ -212,6 +218,30 @@ typedef struct gq_figures {
 ** GQ_ENOMEM. */
 int gq_render_figures(const char *fig_dir, const gq_case *c, const gq_model *m,
                       const gq_results *r, const gq_checks *k, gq_figures *out, gq_error *err);
+
+/* Figures drawn ahead of the run's end. While the last analyses still run,
+** a thread with nothing else to do may draw the figures that the results
+** so far allow (gq_render_figures_ahead, on that thread alone, stopping
+** between two figures when stop(stop_user) returns nonzero); fc remembers
+** each drawn file set with the digest of what it was drawn from. The final
+** gq_render_figures_cached plans the whole set from the final results and
+** checks and draws only the figures whose digest differs from what was
+** drawn ahead (a figure that depends on a late analysis, or on a check of
+** one), and removes files drawn ahead that the final set does not have. So
+** the files are those gq_render_figures would write, whatever was drawn
+** ahead. Errors ahead are the caller's to ignore: the final call redraws. */
+typedef struct gq_figcache gq_figcache;
+gq_figcache *gq_figcache_alloc(void);
+void gq_figcache_free(gq_figcache *fc);
+/* Number of figures drawn ahead so far. */
+int gq_figcache_count(const gq_figcache *fc);
+int gq_render_figures_ahead(const char *fig_dir, const gq_case *c, const gq_model *m,
+                            const gq_results *r, const gq_checks *k, gq_figcache *fc,
+                            int (*stop)(void *), void *stop_user, gq_error *err);
+/* gq_render_figures reusing what fc holds (fc NULL: draw everything). */
+int gq_render_figures_cached(const char *fig_dir, const gq_case *c, const gq_model *m,
+                             const gq_results *r, const gq_checks *k, const gq_figcache *fc,
+                             gq_figures *out, gq_error *err);
 
 /* Free the list held by f (not f itself); accepts NULL. */
 void gq_figures_free_contents(gq_figures *f);

@@ -21,6 +21,24 @@ int gq_bench_transport(FILE *out);
 int gq_bench_loadshare(FILE *out);
 int gq_bench_report(FILE *out);
 int gq_bench_dump_sweep(const char *dir);
+void gq_bench_target(const char *what, const char *value, const char *target, int met);
+
+/* The figures that have a target, collected as the modules print them and
+** repeated at the end beside their targets (met: 1 yes, 0 no, -1 a ratio
+** without a target). */
+enum { MAX_TARGETS = 24 };
+static struct { char what[64], value[64], target[80]; int met; } g_targets[MAX_TARGETS];
+static int g_ntargets;
+
+void gq_bench_target(const char *what, const char *value, const char *target, int met)
+{
+    if (g_ntargets >= MAX_TARGETS) return;
+    snprintf(g_targets[g_ntargets].what, sizeof g_targets[0].what, "%s", what);
+    snprintf(g_targets[g_ntargets].value, sizeof g_targets[0].value, "%s", value);
+    snprintf(g_targets[g_ntargets].target, sizeof g_targets[0].target, "%s", target ? target : "");
+    g_targets[g_ntargets].met = met;
+    g_ntargets++;
+}
 
 
 static long peak_rss_kib(void)
@@ -124,10 +142,22 @@ int gq_cmd_bench(int argc, char **argv)
                      "[target < 3 s on a 2-core machine]\n", wall, cpu);
         fprintf(out, "pipeline   package / sum of stages: %.3f s / %.3f s = %.2f (< 1: stages overlap on the cores)\n",
                 wall, stage_sum_s, wall / (stage_sum_s > 0 ? stage_sum_s : 1e-9));
+        if (!rc) {
+            char v[64];
+            snprintf(v, sizeof v, "%.2f s wall (%.2f s cpu)", wall, cpu);
+            gq_bench_target("whole flagship evidence package", v, "< 3 s on a 2-core reference machine", wall < 3.0);
+            snprintf(v, sizeof v, "%.2f", wall / (stage_sum_s > 0 ? stage_sum_s : 1e-9));
+            gq_bench_target("package / sum of stages", v, "< 1: stages overlap", -1);
+        }
         char cmd[256];
         snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
         if (system(cmd) != 0) fprintf(out, "bench: could not remove %s\n", dir);
     }
     fprintf(out, "memory     peak resident set size                       %8ld KiB\n", peak_rss_kib());
+    fprintf(out, "\ntargets (measured here; this machine's speed against the 2-core reference machine is not "
+                 "measured: read the ratios)\n");
+    for (int i = 0; i < g_ntargets; i++)
+        fprintf(out, "  %-34s %-30s %-40s %s\n", g_targets[i].what, g_targets[i].value, g_targets[i].target,
+                g_targets[i].met < 0 ? "" : g_targets[i].met ? "met here" : "NOT met here");
     return 0;
 }

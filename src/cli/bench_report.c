@@ -17,6 +17,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <omp.h>
+
 #include "gq_render.h"
 #include "gq_report.h"
 #include "gq_run.h"
@@ -239,9 +241,10 @@ int gq_bench_report(FILE *out)
             else nplot++;
         }
         if (!rc) {
-            fprintf(out, "report: figures total            %7.3f s wall (%d figures)\n", t1 - t0, figs.n);
-            fprintf(out, "report:   plots (PNG+PDF+CSV)    %7.3f s  (%d, %.1f ms each)\n", figs.time_plots_s, nplot,
-                    nplot ? 1e3 * figs.time_plots_s / nplot : 0.0);
+            fprintf(out, "report: figures total            %7.3f s wall (%d figures, up to %d threads)\n", t1 - t0, figs.n,
+                    omp_get_max_threads());
+            fprintf(out, "report:   plots (PNG+PDF+CSV)    %7.3f s  (%d, %.1f ms each; summed over the threads)\n",
+                    figs.time_plots_s, nplot, nplot ? 1e3 * figs.time_plots_s / nplot : 0.0);
             fprintf(out, "report:   3-D mode shapes        %7.3f s  (%d, %.1f ms each, 800x420 px, 2x2 supersampled)\n",
                     figs.time_modes_s, nmode, nmode ? 1e3 * figs.time_modes_s / nmode : 0.0);
         }

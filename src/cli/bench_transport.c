@@ -29,6 +29,7 @@
 
 int gq_bench_transport(FILE *out);
 int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedir);
+void gq_bench_target(const char *what, const char *value, const char *target, int met);
 
 extern const gq_analysis gq_analysis_random;
 
@@ -108,6 +109,9 @@ int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedi
         if (pass == 0) {
             lti_wall = wall;
             lti_cpu = cpu;
+            char v[64];
+            snprintf(v, sizeof v, "%.0fx real time by cpu", p.t_end_s / cpu);
+            gq_bench_target("sweep, LTI fast path", v, ">= 1300x real time", p.t_end_s / cpu >= 1300.0);
         }
         fprintf(out, "  sweep lti    %-11s %7.2f s simulated  wall %8.4f s (cpu %8.4f s)  %6.0fx real time by wall, "
                      "%6.0fx by cpu  [target >= 1300x]  %ld steps (%d modes, %.0f samples/cycle, f_inst to %.1f Hz)\n",
@@ -135,6 +139,14 @@ int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedi
             fprintf(out, "  sweep arkode full / SciPy RK45 (%.0f s on the reference 2-core machine): %.2f %% by cpu  "
                          "[target <= 2 %%]; ARKODE / LTI: %.0fx by cpu\n",
                     scipy_ref_s, 100.0 * cpu / scipy_ref_s, cpu / (lti_cpu > 0 ? lti_cpu : 1e-9));
+            {
+                char v[64];
+                snprintf(v, sizeof v, "%.2f %% (%.2f s cpu / %.0f s)", 100.0 * cpu / scipy_ref_s, cpu, scipy_ref_s);
+                gq_bench_target("sweep, full ARKODE / SciPy RK45", v, "<= 2 % (SciPy 340 s on the reference machine)",
+                                100.0 * cpu / scipy_ref_s <= 2.0);
+                snprintf(v, sizeof v, "%.0fx by cpu", cpu / (lti_cpu > 0 ? lti_cpu : 1e-9));
+                gq_bench_target("sweep, ARKODE / LTI", v, "", -1);
+            }
             double pmax = 0.0, dmax = 0.0;
             int qmax = 0;
             for (int q = 0; q < n; q++) pmax = ol->peak_m[q] > pmax ? ol->peak_m[q] : pmax;
@@ -186,6 +198,11 @@ int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedi
     double t0 = gq_wall_s(), c0 = cpu_s();
     if ((rc = gq_analysis_random.run(c, m, rcfg, res, &err))) goto fail;
     double wall = gq_wall_s() - t0, cpu = cpu_s() - c0;
+    {
+        char v[64];
+        snprintf(v, sizeof v, "%.3f s cpu", cpu);
+        gq_bench_target("random analysis", v, "< 0.5 s", cpu < 0.5);
+    }
     fprintf(out, "  random       analysis wall %.4f s (cpu %.4f s) (FRF on %.0f frequencies, direct zgesv + modal; time-domain "
                  "%.0f s at %.0f Hz + Welch)  [target < 0.5 s]\n",
             wall, cpu, gq_results_scalar(res, "random.grid_points", NAN), gq_results_scalar(res, "random.welch_duration_s", NAN),

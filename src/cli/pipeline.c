@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include <fftw3.h>
+#include <omp.h>
 #include <hpdf.h>
 #include <jansson.h>
 #include <cairo.h>
@@ -149,6 +150,58 @@ static int read_optional_ini(const char *dir, const char *name, gq_ini **out, gq
     return gq_ini_read(p, out, err);
 }
 
+/* ---- figures ahead: a thread that has no analysis left to start while
+** others still run draws the figures the finished analyses allow (their
+** results, and the checks on them alone); the render stage keeps every
+** file drawn from what it would draw itself (gq_render_figures_cached), so
+** the package does not depend on what was drawn ahead. */
+typedef struct ahead_state {
+    int *done;          /* per analysis: finished (atomic) */
+    int left;           /* selected analyses not finished (atomic) */
+} ahead_state;
+
+static int ahead_stop(void *user)
+{
+    ahead_state *st = user;
+    int left;
+#pragma omp atomic read
+    left = st->left;
+    return left == 0;
+}
+
+static void figures_ahead(const char *fig_dir, const gq_case *c, const gq_model *m, const gq_expected *x,
+                          gq_results *const *priv, const int *sel, int na, ahead_state *st, gq_figcache *fc)
+{
+    gq_results view = { 0, 0, NULL };   /* the finished analyses' values, not owned */
+    char only[1024] = "";
+    int nv = 0;
+    for (int a = 0; a < na; a++) {
+        int d;
+#pragma omp atomic read
+        d = st->done[a];
+        if (sel[a] && d) nv += priv[a]->n;
+    }
+    if (nv == 0 || ahead_stop(st) || !(view.v = malloc((size_t)nv * sizeof *view.v))) return;
+    view.cap = nv;
+    for (int a = 0; a < na; a++) {
+        int d;
+#pragma omp atomic read
+        d = st->done[a];
+        if (!sel[a] || !d || view.n + priv[a]->n > nv) continue;
+        memcpy(view.v + view.n, priv[a]->v, (size_t)priv[a]->n * sizeof *view.v);
+        view.n += priv[a]->n;
+        size_t l = strlen(only);
+        snprintf(only + l, sizeof only - l, "%s%s", l ? "," : "", gq_analyses[a]->name);
+    }
+    gq_checks *k = NULL;
+    gq_error e;
+    gq_error_clear(&e);
+    if (gq_check_run(x, &view, only, &k, &e) == GQ_OK)
+        (void)gq_render_figures_ahead(fig_dir, c, m, &view, k, fc, ahead_stop, st, &e); /* the render stage redraws what failed */
+    gq_checks_free(k);
+    free(view.v);
+}
+
 int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_error *err)
 {
     memset(sum, 0, sizeof *sum);
@@ -166,6 +219,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     gq_req_results *rr = NULL;
     gq_figures figs;
     memset(&figs, 0, sizeof figs);
+    gq_figcache *fcache = NULL;
     gq_diff *diff = NULL;
     gq_result_meta base_meta;
     memset(&base_meta, 0, sizeof base_meta);
@@ -259,12 +313,35 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
                 goto done;
             }
         }
-        #pragma omp parallel for schedule(dynamic, 1)
-        for (int a = 0; a < na; a++) {
-            if (!sel[a]) continue;
-            double ta = gq_wall_s();
-            arc[a] = gq_analyses[a]->run(c, m, cfg[a], priv[a], &aerr[a]);
-            at[a] = gq_wall_s() - ta;
+        int adone[NA] = { 0 }, ahead_taken = 0;
+        ahead_state ast = { adone, 0 };
+        for (int a = 0; a < na; a++) ast.left += sel[a];
+        double t_ahead = 0.0;
+        char fig_dir[4200];
+        snprintf(fig_dir, sizeof fig_dir, "%s/figures", staging);
+        if (!o->no_output && omp_get_max_threads() > 1 && gq_pub_mkdir_p(fig_dir, NULL) == GQ_OK)
+            fcache = gq_figcache_alloc();
+        #pragma omp parallel
+        {
+            #pragma omp for schedule(dynamic, 1) nowait
+            for (int a = 0; a < na; a++) {
+                if (!sel[a]) continue;
+                double ta = gq_wall_s();
+                arc[a] = gq_analyses[a]->run(c, m, cfg[a], priv[a], &aerr[a]);
+                at[a] = gq_wall_s() - ta;
+                #pragma omp atomic write
+                adone[a] = 1;
+                #pragma omp atomic update
+                ast.left--;
+            }
+            int mine;
+            #pragma omp atomic capture
+            mine = ahead_taken++;
+            if (mine == 0 && fcache && !ahead_stop(&ast)) {
+                double t0a = gq_wall_s();
+                figures_ahead(fig_dir, c, m, x, priv, sel, na, &ast, fcache);
+                t_ahead = gq_wall_s() - t0a;
+            }
         }
         for (int a = 0; a < na; a++) {
             if (!sel[a]) continue;
@@ -285,6 +362,10 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
             if (rc == GQ_OK) gq_results_put_text(res, key, msg, NULL);
             record_time(info, an->name, at[a]);
             progress(o, arc[a] == GQ_OK ? "analysis %s" : "analysis %s FAILED", an->name, at[a]);
+        }
+        if (gq_figcache_count(fcache) > 0) {
+            record_time(info, "figures ahead", t_ahead);
+            progress(o, "figures ahead%s", "", t_ahead);
         }
         if (rc) goto done;
         /* An analysis that finds its input unusable (a limit the read stage
@@ -346,7 +427,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     if ((rc = gq_io_write_data_csv(path, res, err))) goto done;
     snprintf(path, sizeof path, "%s/figures", staging);
     if ((rc = gq_pub_mkdir_p(path, err))) goto done;
-    if ((rc = gq_render_figures(path, c, m, res, k, &figs, err))) goto done;
+    if ((rc = gq_render_figures_cached(path, c, m, res, k, fcache, &figs, err))) goto done;
     stage_time(info, "render", t0);
     progress(o, "figures %s", "", gq_wall_s() - t0);
 
@@ -383,6 +464,7 @@ done:
     for (int a = 0; a < gq_n_analyses && a < 64; a++)
         if (gq_analyses[a]->cfg_free) gq_analyses[a]->cfg_free(cfg[a]);
     gq_figures_free_contents(&figs);
+    gq_figcache_free(fcache);
     gq_diff_free(diff);
     gq_checks_free(k);
     gq_req_results_free(rr);

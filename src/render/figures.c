@@ -34,8 +34,10 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <omp.h>
+#include <nettle/sha2.h>
 
 #include "gq_render.h"
 #include "gq_modal.h"
@@ -52,13 +54,28 @@
 typedef struct plot_job {
     gq_plot *p;             /* owned; freed once written */
     int fig;                /* index in the figure list */
+    int reuse;              /* already drawn ahead, the same digest */
 } plot_job;
 
 typedef struct mode_job {
     int k;                  /* mode (0-based) */
     int fig;
     char title[160];
+    int reuse;
 } mode_job;
+
+/* What a figure drawn ahead of the run's end was drawn from (its digest)
+** and where it lies. */
+typedef struct fc_entry {
+    char png[1100], vec[1100], csv[1100];
+    int kind;
+    unsigned char dig[32];
+} fc_entry;
+
+struct gq_figcache {
+    int n, cap;
+    fc_entry *e;
+};
 
 typedef struct figctx {
     const char *dir;
@@ -167,6 +184,7 @@ static int save_plot(figctx *x, gq_plot *p, const char *id, const char *section,
     g->height_px = (int)lround(h_in * DPI);
     x->pj[x->npj].p = p;
     x->pj[x->npj].fig = x->out->n - 1;
+    x->pj[x->npj].reuse = 0;
     x->npj++;
     return GQ_OK;
 }
@@ -988,6 +1006,7 @@ static int fig_modeshapes(figctx *x)
         }
         mode_job *j = &x->mj[x->nmj];
         j->k = k;
+        j->reuse = 0;
         gq_sfmt(j->title, sizeof j->title, "Mode %d  \u00b7  %.5g Hz%s%s%s%s", k + 1, f,
                  tname[0] ? "  \u00b7  " : "", tname, st > 0 ? ", stage " : "", st > 0 ? roman(st) : "");
         char id[64];
@@ -1026,6 +1045,7 @@ static int draw_modes(const figctx *x, gq_error *err)
     int rc = shape ? 0 : gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
     for (int j = 0; !rc && j < x->nmj; j++) {
         const mode_job *mj = &x->mj[j];
+        if (mj->reuse) continue;
         for (int i = 0; i < ndof; i++) shape[i] = v->data[i * nm + mj->k];
         rc = gq_ms3d_render(r, x->c, x->mode_names, ndof, shape, 0.0, mj->title, err);
         if (!rc) rc = gq_ms3d_write_png(r, x->out->f[mj->fig].png_path, err);
@@ -1469,15 +1489,177 @@ static int merge(gq_figures *dst, gq_figures *src)
     return GQ_OK;
 }
 
+/* The digest of what a mode-shape job draws: size, title, the mode's
+** column and the coordinate names (the case is the run's one case). */
+static void mode_digest(const figctx *x, const mode_job *j, unsigned char out[32])
+{
+    const gq_value *v = gq_results_get(x->r, "modal.shapes_unit");
+    struct sha256_ctx h;
+    sha256_init(&h);
+    int hdr[3] = {x->mode_w, v->nrow, v->ncol};
+    sha256_update(&h, sizeof hdr, (const uint8_t *)hdr);
+    sha256_update(&h, strlen(j->title) + 1, (const uint8_t *)j->title);
+    for (int i = 0; i < v->nrow; i++) {
+        double q = v->data[i * v->ncol + j->k];
+        sha256_update(&h, sizeof q, (const uint8_t *)&q);
+        const char *nm = x->mode_names[i] ? x->mode_names[i] : "";
+        sha256_update(&h, strlen(nm) + 1, (const uint8_t *)nm);
+    }
+    sha256_digest(&h, SHA256_DIGEST_SIZE, out);
+}
+
+/* The plan of a figure set (step 1 of gq_render_figures), into x->out. */
+static int plan(figctx *x)
+{
+    claim(x, "modal.shapes_unit");
+    claim(x, "modal.shapes_mass");
+    int rc = fig_stiffness(x);
+    if (!rc) rc = fig_stiffness_methods(x);
+    if (!rc) rc = fig_frequencies(x);
+    if (!rc) rc = fig_freq_vs_mesh(x);
+    if (!rc) rc = fig_mac(x);
+    if (!rc) rc = fig_shares(x, "modal.kinetic_share", "modal_kinetic_share", "Kinetic energy share per body");
+    if (!rc) rc = fig_shares(x, "modal.strain_share", "modal_strain_share", "Strain energy share per spring family");
+    if (!rc) rc = fig_reachable(x);
+    if (!rc) rc = fig_generic(x);
+    if (!rc) rc = fig_modeshapes(x);
+    return rc;
+}
+
+static void ctx_free(figctx *x)
+{
+    for (int j = 0; j < x->npj; j++) gq_plot_free(x->pj[j].p);   /* those not drawn */
+    free(x->pj);
+    free(x->mj);
+    free(x->mode_names_owned);
+    free(x->claimed);
+    x->pj = NULL;
+    x->mj = NULL;
+    x->mode_names_owned = NULL;
+    x->claimed = NULL;
+}
+
+static int ctx_init(figctx *x, const char *fig_dir, const gq_case *c, const gq_model *m,
+                    const gq_results *r, const gq_checks *k, gq_figures *list, gq_error *ep)
+{
+    memset(x, 0, sizeof *x);
+    x->dir = fig_dir;
+    x->c = c;
+    x->m = m;
+    x->r = r;
+    x->k = k;
+    x->out = list;
+    x->err = ep;
+    x->claimed = calloc((size_t)(r->n > 0 ? r->n : 1), 1);
+    return x->claimed ? GQ_OK : gq_error_set(ep, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
+}
+
+gq_figcache *gq_figcache_alloc(void)
+{
+    return calloc(1, sizeof(gq_figcache));
+}
+
+void gq_figcache_free(gq_figcache *fc)
+{
+    if (!fc) return;
+    free(fc->e);
+    free(fc);
+}
+
+int gq_figcache_count(const gq_figcache *fc)
+{
+    return fc ? fc->n : 0;
+}
+
+static int fc_add(gq_figcache *fc, const gq_figure *g, const unsigned char dig[32])
+{
+    if (fc->n == fc->cap) {
+        int nc = fc->cap ? 2 * fc->cap : 64;
+        fc_entry *ne = realloc(fc->e, (size_t)nc * sizeof *ne);
+        if (!ne) return GQ_ENOMEM;
+        fc->e = ne;
+        fc->cap = nc;
+    }
+    fc_entry *e = &fc->e[fc->n++];
+    gq_sfmt(e->png, sizeof e->png, "%s", g->png_path);
+    gq_sfmt(e->vec, sizeof e->vec, "%s", g->vec_path);
+    gq_sfmt(e->csv, sizeof e->csv, "%s", g->csv_path);
+    e->kind = g->kind;
+    memcpy(e->dig, dig, 32);
+    return GQ_OK;
+}
+
+/* The entry of fc drawn for the files of g from the same digest, or NULL. */
+static const fc_entry *fc_match(const gq_figcache *fc, const gq_figure *g, const unsigned char dig[32])
+{
+    for (int i = 0; fc && i < fc->n; i++) {
+        const fc_entry *e = &fc->e[i];
+        if (e->kind == g->kind && !strcmp(e->png, g->png_path) && !strcmp(e->vec, g->vec_path) &&
+            !strcmp(e->csv, g->csv_path))
+            return memcmp(e->dig, dig, 32) == 0 ? e : NULL;
+    }
+    return NULL;
+}
+
+int gq_render_figures_ahead(const char *fig_dir, const gq_case *c, const gq_model *m,
+                            const gq_results *r, const gq_checks *k, gq_figcache *fc,
+                            int (*stop)(void *), void *stop_user, gq_error *err)
+{
+    if (!fig_dir || !r || !fc)
+        return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "gq_render_figures_ahead: NULL argument");
+    int rc = mkdir_p(fig_dir, err);
+    if (rc) return rc;
+    gq_figures list;
+    memset(&list, 0, sizeof list);
+    figctx x;
+    rc = ctx_init(&x, fig_dir, c, m, r, k, &list, err);
+    if (!rc) rc = plan(&x);
+    unsigned char dig[32];
+    for (int j = 0; !rc && j < x.npj && !(stop && stop(stop_user)); j++) {
+        const gq_figure *g = &list.f[x.pj[j].fig];
+        gq_plot_digest(x.pj[j].p, dig);
+        rc = gq_plot_write(x.pj[j].p, g->png_path, g->vec_path, DPI, err);
+        if (!rc) rc = gq_plot_write_csv(x.pj[j].p, g->csv_path, err);
+        if (!rc) rc = fc_add(fc, g, dig) ? gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory") : GQ_OK;
+        gq_plot_free(x.pj[j].p);
+        x.pj[j].p = NULL;
+    }
+    if (!rc && x.nmj > 0 && !(stop && stop(stop_user))) {
+        const gq_value *v = gq_results_get(r, "modal.shapes_unit");
+        gq_ms3d *ms = gq_ms3d_alloc(x.mode_w, 420, 2, err);
+        double *shape = malloc((size_t)v->nrow * sizeof *shape);
+        if (!ms || !shape) rc = ms ? gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory") : (err && err->code ? err->code : GQ_EIO);
+        for (int j = 0; !rc && j < x.nmj && !(stop && stop(stop_user)); j++) {
+            const mode_job *mj = &x.mj[j];
+            const gq_figure *g = &list.f[mj->fig];
+            for (int i = 0; i < v->nrow; i++) shape[i] = v->data[i * v->ncol + mj->k];
+            mode_digest(&x, mj, dig);
+            rc = gq_ms3d_render(ms, c, x.mode_names, v->nrow, shape, 0.0, mj->title, err);
+            if (!rc) rc = gq_ms3d_write_png(ms, g->png_path, err);
+            if (!rc) rc = fc_add(fc, g, dig) ? gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory") : GQ_OK;
+        }
+        free(shape);
+        gq_ms3d_free(ms);
+    }
+    ctx_free(&x);
+    gq_figures_free_contents(&list);
+    return rc;
+}
+
 int gq_render_figures(const char *fig_dir, const gq_case *c, const gq_model *m,
                       const gq_results *r, const gq_checks *k, gq_figures *out, gq_error *err)
+{
+    return gq_render_figures_cached(fig_dir, c, m, r, k, NULL, out, err);
+}
+
+int gq_render_figures_cached(const char *fig_dir, const gq_case *c, const gq_model *m,
+                             const gq_results *r, const gq_checks *k, const gq_figcache *fc,
+                             gq_figures *out, gq_error *err)
 {
     if (!fig_dir || !r || !out)
         return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "gq_render_figures: NULL argument");
     int rc = mkdir_p(fig_dir, err);
     if (rc) return rc;
-    char *claimed = calloc((size_t)(r->n > 0 ? r->n : 1), 1);
-    if (!claimed) return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
     /* 1. The plan, on this thread, in a fixed order: every figure with its
     ** data, caption and files (plots first, then the 3-D mode shapes, as
     ** listed). Only the plots mark results as shown. */
@@ -1485,20 +1667,33 @@ int gq_render_figures(const char *fig_dir, const gq_case *c, const gq_model *m,
     memset(&list, 0, sizeof list);
     gq_error ep;
     gq_error_clear(&ep);
-    figctx x = {fig_dir, c, m, r, k, &list, &ep, claimed, NULL, 0, 0, NULL, 0, 0, NULL, NULL, 0};
-    claim(&x, "modal.shapes_unit");
-    claim(&x, "modal.shapes_mass");
-    if (!rc) rc = fig_stiffness(&x);
-    if (!rc) rc = fig_stiffness_methods(&x);
-    if (!rc) rc = fig_frequencies(&x);
-    if (!rc) rc = fig_freq_vs_mesh(&x);
-    if (!rc) rc = fig_mac(&x);
-    if (!rc) rc = fig_shares(&x, "modal.kinetic_share", "modal_kinetic_share", "Kinetic energy share per body");
-    if (!rc) rc = fig_shares(&x, "modal.strain_share", "modal_strain_share", "Strain energy share per spring family");
-    if (!rc) rc = fig_reachable(&x);
-    if (!rc) rc = fig_generic(&x);
-    if (!rc) rc = fig_modeshapes(&x);
-    free(claimed);
+    figctx x;
+    rc = ctx_init(&x, fig_dir, c, m, r, k, &list, &ep);
+    if (!rc) rc = plan(&x);
+    /* Figures drawn ahead (gq_render_figures_ahead, while the last analyses
+    ** ran) from the same digest are already the right files: not drawn
+    ** again. Files drawn ahead that this set does not have are removed. */
+    int nreuse = 0;
+    if (!rc && fc) {
+        unsigned char dig[32];
+        for (int j = 0; j < x.npj; j++) {
+            gq_plot_digest(x.pj[j].p, dig);
+            if ((x.pj[j].reuse = fc_match(fc, &list.f[x.pj[j].fig], dig) != NULL)) nreuse++;
+        }
+        for (int j = 0; j < x.nmj; j++) {
+            mode_digest(&x, &x.mj[j], dig);
+            if ((x.mj[j].reuse = fc_match(fc, &list.f[x.mj[j].fig], dig) != NULL)) nreuse++;
+        }
+        for (int i = 0; i < fc->n; i++) {
+            const fc_entry *e = &fc->e[i];
+            int listed = 0;
+            for (int q = 0; q < list.n && !listed; q++) listed = !strcmp(list.f[q].png_path, e->png);
+            if (listed) continue;
+            unlink(e->png);
+            if (e->vec[0]) unlink(e->vec);
+            if (e->csv[0]) unlink(e->csv);
+        }
+    }
     /* 2. The drawing, on every thread the process may use (OMP_NUM_THREADS,
     ** omp_set_num_threads): each job writes its own files only, so the files
     ** do not depend on the schedule. The mode shapes share one OSMesa context
@@ -1508,17 +1703,18 @@ int gq_render_figures(const char *fig_dir, const gq_case *c, const gq_model *m,
     gq_error *jerr = rc ? NULL : calloc((size_t)(x.npj + 1), sizeof *jerr);
     double *jt = rc ? NULL : calloc((size_t)(x.npj + 1), sizeof *jt);
     if (!rc && (!jrc || !jerr || !jt)) rc = gq_error_set(&ep, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
-    int mrc = 0, next = 0;
+    int mrc = 0, next = 0, nmodes_draw = 0;
+    for (int j = 0; j < x.nmj; j++) nmodes_draw += !x.mj[j].reuse;
     double tm = 0.0;
     gq_error em;
     gq_error_clear(&em);
     if (!rc) {
         int nthreads = omp_get_max_threads();
-        if (nthreads > x.npj + (x.nmj > 0)) nthreads = x.npj + (x.nmj > 0);
+        if (nthreads > x.npj + (nmodes_draw > 0)) nthreads = x.npj + (nmodes_draw > 0);
         if (nthreads < 1) nthreads = 1;
 #pragma omp parallel num_threads(nthreads)
         {
-            if (omp_get_thread_num() == 0) {
+            if (omp_get_thread_num() == 0 && nmodes_draw > 0) {
                 double t0 = gq_wall_s();
                 mrc = draw_modes(&x, &em);
                 tm = gq_wall_s() - t0;
@@ -1528,6 +1724,7 @@ int gq_render_figures(const char *fig_dir, const gq_case *c, const gq_model *m,
 #pragma omp atomic capture
                 j = next++;
                 if (j >= x.npj) break;
+                if (x.pj[j].reuse) continue;
                 const gq_figure *g = &list.f[x.pj[j].fig];
                 double t0 = gq_wall_s();
                 gq_error_clear(&jerr[j]);
@@ -1544,11 +1741,9 @@ int gq_render_figures(const char *fig_dir, const gq_case *c, const gq_model *m,
         if (!rc && mrc) { rc = mrc; ep = em; }
         for (int j = 0; j < x.npj; j++) out->time_plots_s += jt[j];
         out->time_modes_s += tm;
+        out->n_reused += nreuse;
     }
-    for (int j = 0; j < x.npj; j++) gq_plot_free(x.pj[j].p);   /* not drawn after a planning failure */
-    free(x.pj);
-    free(x.mj);
-    free(x.mode_names_owned);
+    ctx_free(&x);
     free(jrc);
     free(jerr);
     free(jt);

@@ -13,7 +13,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <stdint.h>
+
 #include <cairo.h>
+#include <nettle/sha2.h>
 #include <cairo-pdf.h>
 #include <cairo-svg.h>
 
@@ -1389,4 +1392,95 @@ int gq_plot_write_csv(const gq_plot *p, const char *csv_path, gq_error *err)
     int bad = ferror(f);
     if (fclose(f) != 0 || bad) return gq_error_set(err, GQ_EIO, csv_path, 0, NULL, "write failed");
     return GQ_OK;
+}
+
+/* ------------------------------------------------------------ digest */
+
+static void dg_bytes(struct sha256_ctx *h, const void *p, size_t n) { sha256_update(h, n, (const uint8_t *)p); }
+static void dg_int(struct sha256_ctx *h, long long v) { dg_bytes(h, &v, sizeof v); }
+static void dg_dbl(struct sha256_ctx *h, double v) { dg_bytes(h, &v, sizeof v); }
+
+static void dg_str(struct sha256_ctx *h, const char *s)
+{
+    if (!s) { dg_int(h, -1); return; }
+    size_t n = strlen(s);
+    dg_int(h, (long long)n);
+    dg_bytes(h, s, n);
+}
+
+static void dg_arr(struct sha256_ctx *h, const double *a, long long n)
+{
+    if (!a || n < 0) { dg_int(h, -1); return; }
+    dg_int(h, n);
+    dg_bytes(h, a, (size_t)n * sizeof *a);
+}
+
+static void dg_strs(struct sha256_ctx *h, char *const *s, int n)
+{
+    if (!s) { dg_int(h, -1); return; }
+    dg_int(h, n);
+    for (int i = 0; i < n; i++) dg_str(h, s[i]);
+}
+
+void gq_plot_digest(const gq_plot *p, unsigned char out[32])
+{
+    struct sha256_ctx h;
+    sha256_init(&h);
+    if (p) {
+        dg_int(&h, p->nrows);
+        dg_int(&h, p->ncols);
+        dg_dbl(&h, p->w_pt);
+        dg_dbl(&h, p->h_pt);
+        dg_str(&h, p->suptitle);
+        for (int i = 0; i < p->nrows * p->ncols; i++) {
+            const panel *q = &p->pn[i];
+            dg_str(&h, q->title);
+            dg_str(&h, q->xlabel);
+            dg_str(&h, q->ylabel);
+            dg_int(&h, q->xscale);
+            dg_int(&h, q->yscale);
+            dg_dbl(&h, q->xlo);
+            dg_dbl(&h, q->xhi);
+            dg_dbl(&h, q->ylo);
+            dg_dbl(&h, q->yhi);
+            dg_int(&h, q->legend);
+            dg_int(&h, q->int_xticks);
+            dg_int(&h, q->next_color);
+            dg_int(&h, q->n);
+            for (int k = 0; k < q->n; k++) {
+                const series *s = &q->s[k];
+                dg_int(&h, s->kind);
+                dg_int(&h, s->n);
+                dg_arr(&h, s->x, s->n);
+                dg_arr(&h, s->y, s->n);
+                dg_arr(&h, s->ylo, s->n);
+                dg_arr(&h, s->yhi, s->n);
+                dg_arr(&h, s->rgb_each, 3LL * s->n);
+                dg_dbl(&h, s->width);
+                dg_dbl(&h, s->v0);
+                dg_dbl(&h, s->v1);
+                dg_str(&h, s->label);
+                const gq_plot_style *st = &s->st;
+                dg_int(&h, st->color);
+                for (int c = 0; c < 3; c++) dg_dbl(&h, st->rgb[c]);
+                dg_dbl(&h, st->line_width_pt);
+                dg_int(&h, st->dash);
+                dg_int(&h, st->marker);
+                dg_dbl(&h, st->marker_size_pt);
+                dg_int(&h, st->marker_filled);
+                dg_dbl(&h, st->alpha);
+                dg_int(&h, s->nx);
+                dg_int(&h, s->ny);
+                dg_arr(&h, s->z, (long long)s->nx * s->ny);
+                dg_dbl(&h, s->vmin);
+                dg_dbl(&h, s->vmax);
+                dg_str(&h, s->cbar);
+                dg_int(&h, s->annotate);
+                dg_strs(&h, s->xt, s->nx);
+                dg_strs(&h, s->yt, s->ny);
+                dg_str(&h, s->text);
+            }
+        }
+    }
+    sha256_digest(&h, SHA256_DIGEST_SIZE, out);
 }

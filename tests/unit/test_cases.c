@@ -11,6 +11,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <omp.h>
+
 #include "gq_pipeline.h"
 
 static gq_pipeline_summary run_case(const char *dir, const char *out, int no_output, int *rc)
@@ -118,6 +120,39 @@ START_TEST(baseline_chapter_and_nightly_summary)
 }
 END_TEST
 
+/* The package's figures and data do not depend on the number of threads
+** (with two, figures may be drawn while analyses still run): every file of
+** figures/ and data/ compared with a one-thread run, the vector PDFs but for
+** cairo's creation time stamp. */
+START_TEST(package_same_on_one_and_two_threads)
+{
+    char tmpl[] = "/tmp/gq-test-XXXXXX";
+    char *dir = mkdtemp(tmpl);
+    ck_assert_ptr_nonnull(dir);
+    char a[512], b[512], cmd[4096];
+    snprintf(a, sizeof a, "%s/one", dir);
+    snprintf(b, sizeof b, "%s/two", dir);
+    int rc;
+    omp_set_num_threads(1);
+    run_case("reference/lin_parker1999/n3", a, 0, &rc);
+    ck_assert_int_eq(rc, GQ_OK);
+    omp_set_num_threads(2);
+    run_case("reference/lin_parker1999/n3", b, 0, &rc);
+    ck_assert_int_eq(rc, GQ_OK);
+    snprintf(cmd, sizeof cmd,
+             "cd '%s' && test \"$(cd one && ls figures data)\" = \"$(cd two && ls figures data)\" && "
+             "test $(ls one/figures | wc -l) -gt 10 && "
+             "for f in one/figures/* one/data/*; do g=two/${f#one/}; case $f in "
+             "*.pdf) LC_ALL=C sed 's/CreationDate ([^)]*)/CreationDate ()/' \"$f\" > a.tmp && "
+             "LC_ALL=C sed 's/CreationDate ([^)]*)/CreationDate ()/' \"$g\" > b.tmp && cmp -s a.tmp b.tmp || exit 1;; "
+             "*) cmp -s \"$f\" \"$g\" || exit 1;; esac; done",
+             dir);
+    ck_assert_msg(system(cmd) == 0, "a figure or data file differs between one and two threads (%s)", dir);
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    ck_assert_int_eq(system(cmd), 0);
+}
+END_TEST
+
 Suite *suite_cases(void)
 {
     Suite *s = suite_create("cases");
@@ -128,6 +163,7 @@ Suite *suite_cases(void)
     tcase_add_test(tc, lin_parker_n5_case);
     tcase_add_test(tc, package_written_and_kept_on_failure);
     tcase_add_test(tc, baseline_chapter_and_nightly_summary);
+    tcase_add_test(tc, package_same_on_one_and_two_threads);
     suite_add_tcase(s, tc);
     return s;
 }

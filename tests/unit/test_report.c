@@ -742,6 +742,106 @@ START_TEST(test_figures_thread_count)
 }
 END_TEST
 
+/* A copy of src without the value skip (NULL: all), with the data of
+** scale_key multiplied by 2 (NULL: none). */
+static gq_results *copy_results(const gq_results *src, const char *skip, const char *scale_key)
+{
+    gq_results *d = gq_results_alloc();
+    gq_error err;
+    for (int i = 0; i < src->n; i++) {
+        const gq_value *v = &src->v[i];
+        if (skip && !strcmp(v->key, skip)) continue;
+        if (v->text) { ck_assert_int_eq(gq_results_put_text(d, v->key, v->text, &err), GQ_OK); continue; }
+        double *x = malloc((size_t)v->nrow * v->ncol * sizeof *x);
+        for (int q = 0; q < v->nrow * v->ncol; q++)
+            x[q] = v->data[q] * (scale_key && !strcmp(v->key, scale_key) && q % v->ncol ? 2.0 : 1.0);
+        ck_assert_int_eq(gq_results_put(d, v->key, v->unit, v->desc, v->nrow, v->ncol, x,
+                                        (const char *const *)v->col_names, (const char *const *)v->row_names, &err), GQ_OK);
+        free(x);
+    }
+    return d;
+}
+
+static int stop_after_two(void *user)
+{
+    int *calls = user;
+    return ++*calls > 2;
+}
+
+/* Figures drawn ahead from a partial run (one value missing, one with other
+** data, one check missing, a curve the final run does not have) and then
+** completed by gq_render_figures_cached are the files gq_render_figures
+** writes from the final results: the same names (the extra curve's files
+** removed), PNG and CSV bytes, PDFs but cairo's time stamp; only figures
+** with an unchanged digest are kept. */
+START_TEST(test_figures_drawn_ahead)
+{
+    gq_error err;
+    gq_error_clear(&err);
+    gq_case *c = hand_case();
+    gq_results *r = hand_results();
+    gq_checks *k = hand_checks();
+    gq_results *part = copy_results(r, "loadshare_static.s1_omega", "random.s1_psd");
+    double ex[16 * 2];
+    for (int i = 0; i < 16; i++) { ex[2 * i] = i; ex[2 * i + 1] = sin(0.3 * i); }
+    const char *exc[2] = {"t [s]", "q [m]"};
+    ck_assert_int_eq(gq_results_put(part, "sweep.only_ahead", "m", "a curve of the partial run", 16, 2, ex, exc,
+                                    NULL, &err), GQ_OK);
+    gq_checks kp = *k;
+    kp.n = k->n - 1;   /* without the last check (the MAC check) */
+    char d1[512], d2[512];
+    tpath(d1, sizeof d1, "figs_ahead");
+    tpath(d2, sizeof d2, "figs_plain");
+    gq_figcache *fc = gq_figcache_alloc();
+    ck_assert_ptr_nonnull(fc);
+    int calls = 0;
+    ck_assert_int_eq(gq_render_figures_ahead(d1, c, NULL, part, &kp, fc, stop_after_two, &calls, &err), GQ_OK);
+    ck_assert_int_eq(gq_figcache_count(fc), 2);          /* stopped after two figures */
+    ck_assert_int_eq(gq_render_figures_ahead(d1, c, NULL, part, &kp, fc, NULL, NULL, &err), GQ_OK);
+    int nahead = gq_figcache_count(fc);
+    ck_assert_int_gt(nahead, 6);
+    char only[600];
+    snprintf(only, sizeof only, "%s/sweep_only_ahead.png", d1);
+    ck_assert_int_gt(file_size(only), 0);
+    gq_figures fa, fb;
+    memset(&fa, 0, sizeof fa);
+    memset(&fb, 0, sizeof fb);
+    ck_assert_int_eq(gq_render_figures_cached(d1, c, NULL, r, k, fc, &fa, &err), GQ_OK);
+    ck_assert_int_eq(gq_render_figures(d2, c, NULL, r, k, &fb, &err), GQ_OK);
+    ck_assert_int_lt(file_size(only), 0);                 /* not in the final set: removed */
+    ck_assert_int_gt(fa.n_reused, 3);
+    ck_assert_int_lt(fa.n_reused, fa.n);                  /* the changed ones were drawn again */
+    ck_assert_int_eq(fb.n_reused, 0);
+    ck_assert_int_eq(fa.n, fb.n);
+    for (int i = 0; i < fa.n; i++) {
+        const gq_figure *a = &fa.f[i], *b = &fb.f[i];
+        ck_assert_str_eq(a->id, b->id);
+        ck_assert_str_eq(a->caption, b->caption);
+        ck_assert_msg(same_file(a->png_path, b->png_path), "%s: PNG differs from a plain run", a->id);
+        if (a->kind == GQ_FIG_PLOT) {
+            ck_assert_msg(same_file(a->csv_path, b->csv_path), "%s: CSV differs", a->id);
+            ck_assert_msg(same_pdf_but_date(a->vec_path, b->vec_path), "%s: PDF differs", a->id);
+        }
+    }
+    /* the same file names in both folders */
+    char cmd[1400], o1[8192], o2[8192];
+    snprintf(cmd, sizeof cmd, "ls %s", d1);
+    ck_assert_int_eq(run_capture(cmd, o1, sizeof o1), 0);
+    snprintf(cmd, sizeof cmd, "ls %s", d2);
+    ck_assert_int_eq(run_capture(cmd, o2, sizeof o2), 0);
+    ck_assert_str_eq(o1, o2);
+    gq_figures_free_contents(&fa);
+    gq_figures_free_contents(&fb);
+    gq_figcache_free(fc);
+    gq_figcache_free(NULL);
+    gq_results_free(part);
+    gq_results_free(r);
+    free(k->c);
+    free(k);
+    free(c);
+}
+END_TEST
+
 /* Figures a reviewer can read: a dozen curves get a legend with one
 ** distinct entry per curve (stage named); a mode-shape caption quotes that
 ** mode's own MAC, never the MAC of the mode the check compared; a Welch
@@ -1105,6 +1205,7 @@ Suite *suite_report(void)
     tcase_add_test(tr, test_figures_of_a_run);
     tcase_add_test(tr, test_figures_legends_and_captions);
     tcase_add_test(tr, test_figures_thread_count);
+    tcase_add_test(tr, test_figures_drawn_ahead);
     tcase_add_test(tr, test_template_fill_and_errors);
     tcase_add_test(tr, test_report_pdf_poppler);
     tcase_add_test(tr, test_overall_verdict);
