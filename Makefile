@@ -29,7 +29,7 @@ LDLIBS  += $(PKG_LIBS) -lsundials_arkode -lsundials_nvecserial -lhpdf -lm -fopen
 LIB_SRC  := $(shell find src -name '*.c' ! -path 'src/cli/main.c' | sort)
 LIB_OBJ  := $(LIB_SRC:%.c=$(BUILD)/%.o)
 TEST_SRC := $(sort $(wildcard tests/unit/test_*.c))
-TEST_OBJ := $(TEST_SRC:%.c=$(BUILD)/%.o) $(BUILD)/tests/run_tests.o
+TEST_OBJ := $(TEST_SRC:%.c=$(BUILD)/%.o) $(BUILD)/tests/unit/fixtures.o $(BUILD)/tests/run_tests.o
 HDRS     := $(wildcard include/gearqual/*.h) $(shell find src -name '*.h')
 
 .PHONY: all test slurm-test report bench asan valgrind fuzz deps clean check-deps calibrate-check FORCE
@@ -76,7 +76,7 @@ $(BUILD)/tests/run_tests.o: tests/run_tests.c $(BUILD)/tests/suites.h $(HDRS) | 
 	@mkdir -p $(dir $@)
 	@$(CC) $(CFLAGS) -I$(BUILD)/tests $(shell pkg-config --cflags check) -c $< -o $@
 
-$(BUILD)/tests/%.o: tests/%.c $(HDRS) | $(DEPS_OK) $(BUILD)/gq_commit.h
+$(BUILD)/tests/%.o: tests/%.c $(HDRS) tests/unit/fixtures.h | $(DEPS_OK) $(BUILD)/gq_commit.h
 	@mkdir -p $(dir $@)
 	@echo "  CC $<"
 	@$(CC) $(CFLAGS) $(shell pkg-config --cflags check) -c $< -o $@

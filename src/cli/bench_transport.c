@@ -129,21 +129,37 @@ int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedi
             cpu = cpu_s() - c0;
             /* SciPy RK45 on the same matrices and tolerances: 340 s for the
             ** whole sweep on the reference 2-core machine (measured against
-            ** ARKODE's 13-15 s there); scripts/scipy_rk45_sweep.py measures
-            ** it here on the matrices of --dump-sweep */
+            ** ARKODE's 13-15 s there). That is another machine: for a
+            ** like-for-like ratio run scripts/scipy_rk45_sweep.py on the
+            ** matrices of --dump-sweep here and give its CPU seconds in
+            ** GQ_BENCH_SCIPY_RK45_S. */
             const double scipy_ref_s = 340.0;
+            const char *sh = getenv("GQ_BENCH_SCIPY_RK45_S");
+            double scipy_here_s = sh && *sh ? atof(sh) : 0.0;
             fprintf(out, "  sweep arkode %-11s %7.2f s simulated  wall %8.4f s (cpu %8.4f s)  %6.1fx real time  %ld steps, "
                          "%ld RHS evaluations, %.2f us/step by cpu (DP5(4), rtol %g, atol %g; full sweep, --nightly)\n",
                     phase_name(p.phase), p.t_end_s, wall, cpu, p.t_end_s / wall, oa->nsteps, oa->nrhs,
                     1e6 * cpu / (double)(oa->nsteps > 0 ? oa->nsteps : 1), st.rtol, st.atol);
-            fprintf(out, "  sweep arkode full / SciPy RK45 (%.0f s on the reference 2-core machine): %.2f %% by cpu  "
-                         "[target <= 2 %%]; ARKODE / LTI: %.0fx by cpu\n",
+            fprintf(out, "  sweep arkode full / SciPy RK45 (%.0f s on the reference 2-core machine, not this one): %.2f %% "
+                         "by cpu; ARKODE / LTI: %.0fx by cpu\n",
                     scipy_ref_s, 100.0 * cpu / scipy_ref_s, cpu / (lti_cpu > 0 ? lti_cpu : 1e-9));
+            if (scipy_here_s > 0.0)
+                fprintf(out, "  sweep arkode full / SciPy RK45 on this machine (GQ_BENCH_SCIPY_RK45_S = %.1f s cpu): %.2f %% "
+                             "by cpu  [target <= 2 %%]\n",
+                        scipy_here_s, 100.0 * cpu / scipy_here_s);
+            else
+                fprintf(out, "  sweep arkode full / SciPy RK45 on this machine: not measured (run "
+                             "scripts/scipy_rk45_sweep.py on `gearqual bench --dump-sweep DIR`, set GQ_BENCH_SCIPY_RK45_S)\n");
             {
                 char v[64];
-                snprintf(v, sizeof v, "%.2f %% (%.2f s cpu / %.0f s)", 100.0 * cpu / scipy_ref_s, cpu, scipy_ref_s);
-                gq_bench_target("sweep, full ARKODE / SciPy RK45", v, "<= 2 % (SciPy 340 s on the reference machine)",
-                                100.0 * cpu / scipy_ref_s <= 2.0);
+                if (scipy_here_s > 0.0) {
+                    snprintf(v, sizeof v, "%.2f %% (%.2f s / %.1f s cpu)", 100.0 * cpu / scipy_here_s, cpu, scipy_here_s);
+                    gq_bench_target("sweep, full ARKODE / SciPy RK45", v, "<= 2 % (both on this machine)",
+                                    100.0 * cpu / scipy_here_s <= 2.0);
+                } else {
+                    snprintf(v, sizeof v, "%.2f %% of the quoted 340 s", 100.0 * cpu / scipy_ref_s);
+                    gq_bench_target("sweep, full ARKODE / SciPy RK45", v, "<= 2 % (SciPy not measured here)", -1);
+                }
                 snprintf(v, sizeof v, "%.0fx by cpu", cpu / (lti_cpu > 0 ? lti_cpu : 1e-9));
                 gq_bench_target("sweep, ARKODE / LTI", v, "", -1);
             }

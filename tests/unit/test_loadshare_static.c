@@ -24,6 +24,7 @@
 #include "gq_ini.h"
 #include "gq_loadshare.h"
 #include "gq_model.h"
+#include "fixtures.h"
 
 /* One consistent stage, module 2 mm, z = 18 / 27 / 72, 20 deg (Lin & Parker
 ** order of masses and stiffnesses); hunting period 3 carrier revolutions. */
@@ -34,36 +35,11 @@ static void one_stage(gq_case *c)
     snprintf(c->model_path, sizeof c->model_path, "test/model.ini");
     c->n_stages = 1;
     gq_stage_case *s = &c->stage[0];
-    double a = 20.0 * GQ_PI / 180.0, mod = 2e-3;
-    s->n_planets = 3;
-    for (int i = 0; i < 3; i++) {
-        s->psi_rad[i] = 2.0 * GQ_PI * i / 3;
-        s->k_sp_N_per_m[i] = 5e8;
-        s->k_rp_N_per_m[i] = 6e8;
-    }
-    s->alpha_s_rad = s->alpha_r_rad = a;
-    s->geom.present = 1;
-    s->geom.module_m = mod;
-    s->geom.alpha0_rad = a;
-    s->geom.sun.z = 18;
-    s->geom.planet.z = 27;
-    s->geom.ring.z = 72;
-    s->r_s_m = 18 * mod / 2 * cos(a);
-    s->r_p_m = 27 * mod / 2 * cos(a);
-    s->r_r_m = 72 * mod / 2 * cos(a);
-    s->r_c_m = (18 + 27) * mod / 2;
-    s->m_s_kg = 0.40; s->j_s_kg = 0.39;
-    s->m_p_kg = 0.66; s->j_p_kg = 0.61;
-    s->m_r_kg = 2.35; s->j_r_kg = 3.00;
-    s->m_c_kg = 5.43; s->j_c_kg = 6.29;
+    gqt_stage_18_27_72(s);   /* then anisotropic supports */
     s->k_sx = 1e8; s->k_sy = 0.6e8;
     s->k_rx = 2e8; s->k_ry = 1e8;
     s->k_cx = s->k_cy = 1e8;
     s->k_pr = 1e8; s->k_pt = 2e8;
-    s->k_ru = 1e9;
-    s->k_cu = 1e9;
-    s->k_su = 2e8;   /* removed by the load-sharing model */
-    s->mesh_method = GQ_MESH_CONSTANT;
     c->input_speed_rad_s = 7680 * 2.0 * GQ_PI / 60.0;
     c->input_torque_Nm = 50.0;
     c->damping.mesh_zeta = 0.05;

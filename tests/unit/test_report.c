@@ -22,6 +22,7 @@
 #include "gq_render.h"
 #include "gq_report.h"
 #include "gq_run.h"
+#include "fixtures.h"
 
 /* ------------------------------------------------------------ helpers */
 
@@ -662,20 +663,6 @@ static int same_file(const char *a, const char *b)
     return run_capture(cmd, out, sizeof out) == 0;
 }
 
-static char *slurp(const char *path, long *n)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    *n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *b = malloc((size_t)*n + 1);
-    if (b && fread(b, 1, (size_t)*n, f) != (size_t)*n) { free(b); b = NULL; }
-    if (b) b[*n] = 0;
-    fclose(f);
-    return b;
-}
-
 static void mask_creation_date(char *b, long n)
 {
     static const char key[] = "/CreationDate (";
@@ -687,7 +674,7 @@ static void mask_creation_date(char *b, long n)
 static int same_pdf_but_date(const char *a, const char *b)
 {
     long na = 0, nb = 0;
-    char *x = slurp(a, &na), *y = slurp(b, &nb);
+    char *x = gqt_slurp(a, &na), *y = gqt_slurp(b, &nb);
     int same = x && y && na == nb;
     if (same) {
         mask_creation_date(x, na);

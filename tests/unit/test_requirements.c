@@ -32,6 +32,7 @@
 #include "gq_requirements.h"
 #include "gq_results.h"
 #include "gq_strength.h"
+#include "fixtures.h"
 
 static gq_requirement req(int kind, double limit, double fos)
 {
@@ -384,33 +385,12 @@ START_TEST(t_diff_margins_and_verdicts)
 }
 END_TEST
 
-static char *slurp(const char *p)
-{
-    FILE *f = fopen(p, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *b = malloc((size_t)n + 1);
-    if (b && fread(b, 1, (size_t)n, f) != (size_t)n) { free(b); b = NULL; }
-    if (b) b[n] = 0;
-    fclose(f);
-    return b;
-}
-
 START_TEST(t_hardware_case_package)
 {
     char out[] = "/tmp/gq_req_XXXXXX";
     ck_assert_ptr_nonnull(mkdtemp(out));
-    gq_pipeline_opts o = { 0 };
-    o.case_dir = "reference/xiao2018_hardware";
-    o.out_dir = out;
-    o.template_dir = "templates";
-    o.only = "modal,random,loadshare_static";
     gq_pipeline_summary s;
-    gq_error err;
-    char eb[1400];
-    ck_assert_msg(gq_pipeline_run(&o, &s, &err) == GQ_OK, "%s", gq_error_format(&err, eb, sizeof eb));
+    gqt_run_package("reference/xiao2018_hardware", out, "modal,random,loadshare_static", NULL, &s);
     ck_assert(s.n_requirements >= 10);
     ck_assert_int_eq(s.n_req_met + s.n_req_not_met + s.n_req_error + 0 <= s.n_requirements, 1);
     /* stage I planets lose contact with 10 um errors on the physical drive: REQ-07 is not met */
@@ -444,7 +424,7 @@ START_TEST(t_hardware_case_package)
     ck_assert_ptr_nonnull(json_object_get(root, "verdict"));
     json_decref(root);
     snprintf(p, sizeof p, "%s/junit.xml", out);
-    char *x = slurp(p);
+    char *x = gqt_slurp(p, NULL);
     ck_assert_ptr_nonnull(x);
     ck_assert_ptr_nonnull(strstr(x, "name=\"xiao2018_hardware.requirements\""));
     ck_assert_ptr_nonnull(strstr(x, "type=\"NOT MET\""));
@@ -452,7 +432,7 @@ START_TEST(t_hardware_case_package)
     snprintf(p, sizeof p, "pdftotext -l 6 %s/report.pdf %s/r.txt 2>/dev/null", out, out);
     ck_assert_int_eq(system(p), 1e-15);
     snprintf(p, sizeof p, "%s/r.txt", out);
-    x = slurp(p);
+    x = gqt_slurp(p, NULL);
     ck_assert_ptr_nonnull(x);
     ck_assert_ptr_nonnull(strstr(x, "QUALIFICATION VERDICT"));
     ck_assert_ptr_nonnull(strstr(x, "Compliance matrix"));

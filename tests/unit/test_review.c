@@ -20,6 +20,7 @@
 #include "gq_ini.h"
 #include "gq_pipeline.h"
 #include "gq_review.h"
+#include "fixtures.h"
 
 static gq_ini *parse(const char *name, const char *text)
 {
@@ -177,33 +178,13 @@ END_TEST
 
 /* ---- the flagship package ---------------------------------------------- */
 
-static char *slurp(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *b = malloc((size_t)n + 1);
-    if (b && fread(b, 1, (size_t)n, f) != (size_t)n) { free(b); b = NULL; }
-    if (b) b[n] = 0;
-    fclose(f);
-    return b;
-}
-
 START_TEST(flagship_every_fail_in_one_finding)
 {
     char tmpl[] = "/tmp/gq-review-XXXXXX";
     char *dir = mkdtemp(tmpl);
     ck_assert_ptr_nonnull(dir);
-    gq_pipeline_opts o = { 0 };
-    o.case_dir = "reference/xiao2018";
-    o.out_dir = dir;
-    o.template_dir = "templates";
-    o.command_line = "test_review";
     gq_pipeline_summary s;
-    gq_error err;
-    ck_assert_msg(gq_pipeline_run(&o, &s, &err) == GQ_OK, "%s", err.msg);
+    gqt_run_package("reference/xiao2018", dir, NULL, "test_review", &s);
     char p[512];
     snprintf(p, sizeof p, "%s/results.json", dir);
     json_error_t je;
@@ -251,7 +232,7 @@ START_TEST(flagship_every_fail_in_one_finding)
 
     /* the package digest in the report is SHA-256 of the manifest without report.pdf */
     snprintf(p, sizeof p, "%s/MANIFEST.sha256", dir);
-    char *man = slurp(p);
+    char *man = gqt_slurp(p, NULL);
     ck_assert_ptr_nonnull(man);
     char *kept = calloc(strlen(man) + 1, 1);
     size_t kl = 0;
@@ -267,7 +248,7 @@ START_TEST(flagship_every_fail_in_one_finding)
     snprintf(cmd, sizeof cmd, "pdftotext -q %s/report.pdf %s/report.txt", dir, dir);
     ck_assert_int_eq(system(cmd), 0);
     snprintf(p, sizeof p, "%s/report.txt", dir);
-    char *txt = slurp(p);
+    char *txt = gqt_slurp(p, NULL);
     ck_assert_ptr_nonnull(txt);
     /* the digest may be wrapped in a table cell: compare without white space */
     size_t w = 0;
