@@ -29,6 +29,7 @@
 
 int gq_bench_transport(FILE *out);
 int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedir);
+void gq_bench_target(const char *what, const char *value, const char *target, int met);
 
 extern const gq_analysis gq_analysis_random;
 
@@ -108,6 +109,9 @@ int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedi
         if (pass == 0) {
             lti_wall = wall;
             lti_cpu = cpu;
+            char v[64];
+            snprintf(v, sizeof v, "%.0fx real time by cpu", p.t_end_s / cpu);
+            gq_bench_target("sweep, LTI fast path", v, ">= 1300x real time", p.t_end_s / cpu >= 1300.0);
         }
         fprintf(out, "  sweep lti    %-11s %7.2f s simulated  wall %8.4f s (cpu %8.4f s)  %6.0fx real time by wall, "
                      "%6.0fx by cpu  [target >= 1300x]  %ld steps (%d modes, %.0f samples/cycle, f_inst to %.1f Hz)\n",
@@ -125,16 +129,40 @@ int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedi
             cpu = cpu_s() - c0;
             /* SciPy RK45 on the same matrices and tolerances: 340 s for the
             ** whole sweep on the reference 2-core machine (measured against
-            ** ARKODE's 13-15 s there); scripts/scipy_rk45_sweep.py measures
-            ** it here on the matrices of --dump-sweep */
+            ** ARKODE's 13-15 s there). That is another machine: for a
+            ** like-for-like ratio run scripts/scipy_rk45_sweep.py on the
+            ** matrices of --dump-sweep here and give its CPU seconds in
+            ** GQ_BENCH_SCIPY_RK45_S. */
             const double scipy_ref_s = 340.0;
+            const char *sh = getenv("GQ_BENCH_SCIPY_RK45_S");
+            double scipy_here_s = sh && *sh ? atof(sh) : 0.0;
             fprintf(out, "  sweep arkode %-11s %7.2f s simulated  wall %8.4f s (cpu %8.4f s)  %6.1fx real time  %ld steps, "
                          "%ld RHS evaluations, %.2f us/step by cpu (DP5(4), rtol %g, atol %g; full sweep, --nightly)\n",
                     phase_name(p.phase), p.t_end_s, wall, cpu, p.t_end_s / wall, oa->nsteps, oa->nrhs,
                     1e6 * cpu / (double)(oa->nsteps > 0 ? oa->nsteps : 1), st.rtol, st.atol);
-            fprintf(out, "  sweep arkode full / SciPy RK45 (%.0f s on the reference 2-core machine): %.2f %% by cpu  "
-                         "[target <= 2 %%]; ARKODE / LTI: %.0fx by cpu\n",
+            fprintf(out, "  sweep arkode full / SciPy RK45 (%.0f s on the reference 2-core machine, not this one): %.2f %% "
+                         "by cpu; ARKODE / LTI: %.0fx by cpu\n",
                     scipy_ref_s, 100.0 * cpu / scipy_ref_s, cpu / (lti_cpu > 0 ? lti_cpu : 1e-9));
+            if (scipy_here_s > 0.0)
+                fprintf(out, "  sweep arkode full / SciPy RK45 on this machine (GQ_BENCH_SCIPY_RK45_S = %.1f s cpu): %.2f %% "
+                             "by cpu  [target <= 2 %%]\n",
+                        scipy_here_s, 100.0 * cpu / scipy_here_s);
+            else
+                fprintf(out, "  sweep arkode full / SciPy RK45 on this machine: not measured (run "
+                             "scripts/scipy_rk45_sweep.py on `gearqual bench --dump-sweep DIR`, set GQ_BENCH_SCIPY_RK45_S)\n");
+            {
+                char v[64];
+                if (scipy_here_s > 0.0) {
+                    snprintf(v, sizeof v, "%.2f %% (%.2f s / %.1f s cpu)", 100.0 * cpu / scipy_here_s, cpu, scipy_here_s);
+                    gq_bench_target("sweep, full ARKODE / SciPy RK45", v, "<= 2 % (both on this machine)",
+                                    100.0 * cpu / scipy_here_s <= 2.0);
+                } else {
+                    snprintf(v, sizeof v, "%.2f %% of the quoted 340 s", 100.0 * cpu / scipy_ref_s);
+                    gq_bench_target("sweep, full ARKODE / SciPy RK45", v, "<= 2 % (SciPy not measured here)", -1);
+                }
+                snprintf(v, sizeof v, "%.0fx by cpu", cpu / (lti_cpu > 0 ? lti_cpu : 1e-9));
+                gq_bench_target("sweep, ARKODE / LTI", v, "", -1);
+            }
             double pmax = 0.0, dmax = 0.0;
             int qmax = 0;
             for (int q = 0; q < n; q++) pmax = ol->peak_m[q] > pmax ? ol->peak_m[q] : pmax;
@@ -186,6 +214,11 @@ int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedi
     double t0 = gq_wall_s(), c0 = cpu_s();
     if ((rc = gq_analysis_random.run(c, m, rcfg, res, &err))) goto fail;
     double wall = gq_wall_s() - t0, cpu = cpu_s() - c0;
+    {
+        char v[64];
+        snprintf(v, sizeof v, "%.3f s cpu", cpu);
+        gq_bench_target("random analysis", v, "< 0.5 s", cpu < 0.5);
+    }
     fprintf(out, "  random       analysis wall %.4f s (cpu %.4f s) (FRF on %.0f frequencies, direct zgesv + modal; time-domain "
                  "%.0f s at %.0f Hz + Welch)  [target < 0.5 s]\n",
             wall, cpu, gq_results_scalar(res, "random.grid_points", NAN), gq_results_scalar(res, "random.welch_duration_s", NAN),
