@@ -188,7 +188,8 @@ static void figures_ahead(const char *fig_dir, const gq_case *c, const gq_model 
 #pragma omp atomic read
         d = st->done[a];
         if (!sel[a] || !d || view.n + priv[a]->n > nv) continue;
-        memcpy(view.v + view.n, priv[a]->v, (size_t)priv[a]->n * sizeof *view.v);
+        if (priv[a]->n > 0)   /* an analysis with no result has no array (memcpy from NULL is undefined) */
+            memcpy(view.v + view.n, priv[a]->v, (size_t)priv[a]->n * sizeof *view.v);
         view.n += priv[a]->n;
         size_t l = strlen(only);
         snprintf(only + l, sizeof only - l, "%s%s", l ? "," : "", gq_analyses[a]->name);
