@@ -60,6 +60,15 @@
 **   hop_batch    = 4                 ; starts per round, around the best so far
 **   hop_spread   = 0.3               ; their spread, in units of sigma_ln
 **   hop_iter     = 100               ; LM iterations per hop
+**   hop_blocks   = all               ; all: a hop perturbs every parameter; stage: each
+**                                    ; hop perturbs the parameters of one stage (keys of
+**                                    ; [stage.N]) and the shared ones (other sections),
+**                                    ; the stages in turn (the stages are nearly
+**                                    ; decoupled: a hop that improves one keeps the other)
+**   hop_chains   = no                ; yes: hop_batch greedy chains, start s of every
+**                                    ; round hopping from chain s's own best (chains
+**                                    ; begin at the refined points, least cost first);
+**                                    ; no: every start hops from the best so far
 **   status       = ...               ; free text written by gearqual calibrate
 **
 **   [calibration_posterior]          ; written by gearqual calibrate (optional)
@@ -140,6 +149,8 @@ typedef struct gq_calib_spec {
     int hop_batch;        /* starts per round (default 4) */
     double hop_spread;    /* in sigma_ln (default 0.3) */
     int hop_iter;         /* LM iterations per hop (default 100) */
+    int hop_blocks;       /* 0: hops perturb every parameter; 1: one stage (and the shared) per hop */
+    int hop_chains;       /* 1: hop_batch independent greedy chains from the refined points */
     char status[512];     /* free text, as written by gearqual calibrate */
     /* [calibration_posterior], written by gearqual calibrate: the posterior
     ** covariance of ln p at the calibrated values (gq_calib_posterior with

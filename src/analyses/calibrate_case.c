@@ -279,6 +279,20 @@ static void free_all(gq_calib_result **r, int n)
     }
 }
 
+/* The stage N of a parameter whose keys are all in [stage.N], else 0 (shared). */
+static int param_stage(const gq_calib_param *q)
+{
+    int st = -1;
+    for (int k = 0; k < q->nkeys; k++) {
+        int n = 0;
+        if (strncmp(q->section[k], "stage.", 6) != 0 || sscanf(q->section[k] + 6, "%d", &n) != 1 || n < 1)
+            return 0;
+        if (st >= 0 && n != st) return 0;
+        st = n;
+    }
+    return st > 0 ? st : 0;
+}
+
 /* Starts of the screening stage (row 0: the given start). */
 static void design(const gq_calib_spec *spec, const double *p_first, int ns, uint64_t *state,
                    double *starts)
@@ -342,8 +356,12 @@ int gq_calibrate_case_search(const gq_ini *ini, const char *casedir, const gq_ca
     gq_calib_result **rs = gq_calloc((size_t)nslot, sizeof *rs);
     double *starts = gq_calloc((size_t)nslot * (size_t)np, sizeof(double));
     int *order = gq_calloc((size_t)nslot, sizeof(int));
+    double *head = gq_calloc((size_t)hop_batch * (size_t)np, sizeof(double));
+    double *head_cost = gq_calloc((size_t)hop_batch, sizeof(double));
+    int *head_from = gq_calloc((size_t)hop_batch, sizeof(int));
+    int nhead = 0;
     se.cx = gq_calloc((size_t)se.nthr, sizeof *se.cx);
-    if (!rs || !starts || !order || !se.cx) {
+    if (!rs || !starts || !order || !se.cx || !head || !head_cost || !head_from) {
         rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
         goto done;
     }
@@ -409,6 +427,19 @@ int gq_calibrate_case_search(const gq_ini *ini, const char *casedir, const gq_ca
             for (int a = 0; a < nr; a++) order[a] = a; /* start numbers below refer to these */
             first_best = -1;
         }
+        /* chain heads for hop_chains: the refined points, least cost first */
+        for (int a = 0; a < nr && nhead < hop_batch && !rc; a++) {
+            int bb = -1;
+            for (int c = 0; c < nr; c++) {
+                int taken = 0;
+                for (int u = 0; u < nhead; u++) taken |= head_from[u] == c;
+                if (r2[c] && !taken && (bb < 0 || r2[c]->cost < r2[bb]->cost)) bb = c;
+            }
+            if (bb < 0) break;
+            memcpy(head + (size_t)nhead * np, r2[bb]->p, (size_t)np * sizeof(double));
+            head_from[nhead] = bb;
+            head_cost[nhead++] = r2[bb]->cost;
+        }
         int b2 = best_of(r2, nr);
         if (!rc && b2 >= 0 && (first_best < 0 || r2[b2]->cost < rs[first_best]->cost)) {
             best = r2[b2];
@@ -434,18 +465,48 @@ int gq_calibrate_case_search(const gq_ini *ini, const char *casedir, const gq_ca
 
     /* hop: rounds of hop_batch perturbations of the best so far */
     int improved = 0;
+    int block[GQ_CALIB_MAX_PARAMS], nblk = 0;
+    for (int i = 0; i < np; i++) {
+        block[i] = param_stage(&spec->p[i]);
+        if (block[i] > nblk) nblk = block[i];
+    }
+    if (!spec->hop_blocks) nblk = 0;
+    /* hop_chains: hop_batch greedy chains, each from its own refined point
+    ** (heads); otherwise every start of a round hops from the best so far */
+    if (!spec->hop_chains || nhead == 0) {
+        nhead = 1;
+        memcpy(head, best->p, (size_t)np * sizeof(double));
+        head_cost[0] = best->cost;
+    }
+    for (int c = nhead; c < hop_batch; c++) { /* fewer refined points than chains: the best */
+        memcpy(head + (size_t)c * np, head, (size_t)np * sizeof(double));
+        head_cost[c] = head_cost[0];
+    }
     for (int h = 0; h < spec->hops && !se.stop; h++) {
-        for (int s = 0; s < hop_batch; s++)
+        for (int s = 0; s < hop_batch; s++) {
+            /* hop_blocks = stage: the stages in turn, each hop one stage and the shared parameters */
+            int blk = nblk > 0 ? 1 + (h * hop_batch + s) % nblk : 0;
+            const double *from = spec->hop_chains ? head + (size_t)s * np : best->p;
             for (int i = 0; i < np; i++) {
                 const gq_calib_param *q = &spec->p[i];
-                double v = exp(log(best->p[i]) + spec->hop_spread * q->sigma_ln * gauss(&state));
+                double z = gauss(&state); /* drawn for every parameter: the sequence does not depend on blocks */
+                double v = from[i];
+                if (!blk || block[i] == 0 || block[i] == blk)
+                    v = exp(log(from[i]) + spec->hop_spread * q->sigma_ln * z);
                 starts[(size_t)s * np + i] = fmin(fmax(v, q->lower), q->upper);
             }
+        }
         char stage[32];
         snprintf(stage, sizeof stage, "hop %d/%d", h + 1, spec->hops);
         if ((rc = run_stage(&se, stage, starts, hop_batch, spec->hop_iter > 0 ? spec->hop_iter : 100,
                             spec->pair_by_mac, rs, err)))
             goto done;
+        if (spec->hop_chains)
+            for (int c = 0; c < hop_batch; c++)
+                if (rs[c] && rs[c]->cost < head_cost[c]) {
+                    memcpy(head + (size_t)c * np, rs[c]->p, (size_t)np * sizeof(double));
+                    head_cost[c] = rs[c]->cost;
+                }
         int b = best_of(rs, hop_batch);
         if (b >= 0 && rs[b]->cost < best->cost) {
             int bs = n_screen + h * hop_batch + b;
@@ -482,6 +543,9 @@ done:
     gq_calib_result_free(best);
     free(starts);
     free(order);
+    free(head);
+    free(head_cost);
+    free(head_from);
     if (se.cx)
         for (int t = 0; t < se.nthr; t++) gq_ini_free(se.cx[t].ini);
     free(se.cx);

@@ -267,6 +267,10 @@ int gq_calib_spec_parse(gq_ini *ini, gq_calib_spec *spec, gq_error *err)
     if ((rc = gq_ini_get_real(ini, sec, "hop_spread", GQ_DIM_NONE, GQ_POS, 0.3, &spec->hop_spread, err)))
         return rc;
     if ((rc = gq_ini_get_int(ini, sec, "hop_iter", 0, 1, 100000, 100, &spec->hop_iter, err))) return rc;
+    static const char *const hb[] = { "all", "stage", NULL };
+    if ((rc = gq_ini_get_choice(ini, sec, "hop_blocks", 0, hb, 0, &spec->hop_blocks, err))) return rc;
+    static const char *const hc[] = { "no", "yes", NULL };
+    if ((rc = gq_ini_get_choice(ini, sec, "hop_chains", 0, hc, 0, &spec->hop_chains, err))) return rc;
     if ((rc = gq_ini_get_str(ini, sec, "status", 0, "", &s, err))) return rc;
     snprintf(spec->status, sizeof spec->status, "%s", s);
 

@@ -837,6 +837,67 @@ START_TEST(search_deterministic_and_stoppable)
 }
 END_TEST
 
+/* The search with hop_blocks = stage and hop_chains = yes on tests/data/calib
+** (every parameter in stage 1: one block): deterministic for 1 and 2
+** threads, every start reported, the truth recovered; a spec key that is
+** not a choice is an error naming the key. */
+START_TEST(search_chains_blocks_deterministic)
+{
+    const char *dir = "tests/data/calib";
+    gq_ini *ini = read_ini("tests/data/calib/model.ini");
+    gq_ini *xini = read_ini("tests/data/calib/expected.ini");
+    gq_error err;
+    gq_error_clear(&err);
+    gq_calib_spec *sp = malloc(sizeof *sp);
+    ck_assert_int_eq(gq_calib_spec_parse(ini, sp, &err), GQ_OK);
+    ck_assert_int_eq(sp->hop_blocks, 0);
+    ck_assert_int_eq(sp->hop_chains, 0);
+    gq_expected *x = NULL;
+    ck_assert_int_eq(gq_expected_parse(xini, &x, &err), GQ_OK);
+    gq_calib_target *t = NULL;
+    int nt = 0;
+    ck_assert_int_eq(gq_calib_targets_from_expected(x, sp, &t, &nt, &err), GQ_OK);
+    sp->restarts = 5;
+    sp->screen_iter = 3;
+    sp->refine = 3;
+    sp->hops = 3;
+    sp->hop_batch = 3;
+    sp->hop_iter = 8;
+    sp->max_iter = 40;
+    sp->hop_blocks = 1;
+    sp->hop_chains = 1;
+    gq_calib_result *r1 = NULL, *r2 = NULL;
+    stop_ctx s1 = { 0, 0, "" };
+    omp_set_num_threads(1);
+    ck_assert_int_eq(gq_calibrate_case_search(ini, dir, sp, t, nt, NULL, stop_cb, &s1, &r1, &err), GQ_OK);
+    omp_set_num_threads(2);
+    ck_assert_int_eq(gq_calibrate_case_search(ini, dir, sp, t, nt, NULL, NULL, NULL, &r2, &err), GQ_OK);
+    for (int i = 0; i < sp->n; i++) ck_assert(r1->p[i] == r2->p[i]);
+    ck_assert(r1->cost == r2->cost);
+    ck_assert_int_eq(s1.calls, r1->n_starts);
+    ck_assert(r1->max_rel_err < 1e-3);
+    for (int i = 0; i < sp->n; i++)
+        ck_assert_msg(fabs(r1->p[i] / sp->p[i].value - 1) < 1e-3, "%s: %g, true %g", sp->p[i].name, r1->p[i],
+                      sp->p[i].value);
+    gq_calib_result_free(r1);
+    gq_calib_result_free(r2);
+    /* hop_blocks must be all or stage */
+    gq_ini *bad = gq_ini_alloc("bad.ini");
+    for (int i = 0; i < ini->nsec; i++) gq_ini_add_section(bad, ini->sec[i].name, ini->sec[i].line, &err);
+    for (int i = 0; i < ini->n; i++) gq_ini_add(bad, ini->e[i].section, ini->e[i].key, ini->e[i].value, ini->e[i].line, &err);
+    gq_ini_add(bad, "calibration", "hop_blocks", "planet", 999, &err);
+    gq_error_clear(&err);
+    ck_assert_int_eq(gq_calib_spec_parse(bad, sp, &err), GQ_EINPUT);
+    ck_assert_str_eq(err.key, "calibration.hop_blocks");
+    gq_ini_free(bad);
+    free(t);
+    gq_expected_free(x);
+    free(sp);
+    gq_ini_free(xini);
+    gq_ini_free(ini);
+}
+END_TEST
+
 Suite *suite_calibrate(void)
 {
     Suite *s = suite_create("calibrate");
@@ -856,6 +917,7 @@ Suite *suite_calibrate(void)
     tcase_set_timeout(tk, 60);
     tcase_add_test(tk, case_recovers_true_parameters);
     tcase_add_test(tk, search_deterministic_and_stoppable);
+    tcase_add_test(tk, search_chains_blocks_deterministic);
     tcase_add_test(tk, rewrite_keeps_text);
     tcase_add_test(tk, spec_errors);
     tcase_add_test(tk, targets_need_role_calibration);
