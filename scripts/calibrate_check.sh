@@ -4,7 +4,8 @@
 # hand step) and compare what it writes with the committed CASE/model.ini:
 # every calibrated value to 4 significant digits, and its cost against the cost
 # of the committed values under the same objective (`--posterior-only`
-# evaluates them). Prints the wall and CPU time of the run. Exit 0 when the
+# evaluates them), and whether the written file is byte for byte the committed one.
+# Prints the wall and CPU time of the run. Exit 0 when the
 # committed model is what the command writes, 1 otherwise, 2 on a failed run.
 set -u
 CASE=${1:-reference/xiao2018}
@@ -50,8 +51,18 @@ print("max |f - f*|/f*: command %.3f %%, committed %.3f %%" % (100 * new["max_re
 print("time: %.1f s wall, %.1f s CPU (user %.1f + sys %.1f)" % (wall, user + sysc, user, sysc))
 if bad:
     print("calibrate-check: FAIL: %d value(s) of the committed model.ini differ from what the command writes" % bad)
-if new["cost"] > old["cost"] * (1 + 1e-9):
+# the committed values are the command's values as written to model.ini (7 significant
+# digits), so the committed cost differs from the command's by that rounding (about 1e-9
+# relative here); 1e-6 relative is far above the rounding and far below any real difference
+if new["cost"] > old["cost"] * (1 + 1e-6):
     print("calibrate-check: FAIL: the command's cost is higher than the committed one")
     bad += 1
 sys.exit(1 if bad else 0)
 PY
+rc=$?
+if cmp -s "$OUT/model.ini" "$CASE/model.ini"; then
+    echo "calibrate-check: the command wrote $CASE/model.ini byte for byte"
+else
+    echo "calibrate-check: note: the written file differs from $CASE/model.ini in its text (values agree as above)"
+fi
+exit $rc

@@ -481,6 +481,7 @@ int gq_cmd_calibrate(int argc, char **argv)
         sp->restarts = 0;
         sp->hops = 0;
         sp->restart_from_best = 0;
+        sp->screen_by_mac = 0; /* the cost as the search reports its result: shapes paired by order */
     }
     if (sp->restart_from_best && sp->restarts > 0 && sp->hops == 0)
         snprintf(opts, sizeof opts, "max_iter %d, restarts %d (seed %u, spread %g sigma, around the best so far)",
