@@ -289,6 +289,10 @@ int gq_calibrate_case(const gq_ini *ini, const char *casedir, const gq_calib_spe
 **   refine  the `refine` best screened points continued to max_iter;
 **   hop     `hops` rounds of hop_batch starts drawn around the best so far
 **           (hop_spread sigma), hop_iter iterations each, the best kept;
+**           with hop_chains, start s of every round hops from chain s's own
+**           best instead (chains begin at the refined points); with
+**           hop_blocks = stage, a start perturbs one stage's parameters and
+**           the shared ones, the stages in turn;
 **   polish  the best continued to max_iter (when hops > 0).
 ** progress (may be NULL) is called after each start, from one thread at a
 ** time. */
