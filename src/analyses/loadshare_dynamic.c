@@ -1457,8 +1457,10 @@ static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cf
             rc = gq_results_put_vector(res, key, "-", 2, r2, err);
             snprintf(key, sizeof key, "%s_phase_interval", base);
             if (!rc) rc = gq_results_put_vector(res, key, "-", 2, p2, err);
+            /* where a planet may lose contact (a mesh force bound below 0) the triangle
+            ** inequality bounds nothing: no outer key, the check then has the inner one alone */
             snprintf(key, sizeof key, "%s_reachable_outer", base);
-            if (!rc) rc = gq_results_put_vector(res, key, "-", 2, o2, err);
+            if (!rc && isfinite(o2[0]) && isfinite(o2[1])) rc = gq_results_put_vector(res, key, "-", 2, o2, err);
             for (int side = 0; side < 2 && !rc; side++) {
                 const double *ar = (side ? ahi : alo) + (size_t)a * (nsrc + 1);
                 if (!isfinite(side ? hi[a] : lo[a])) continue;
@@ -1482,7 +1484,8 @@ static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cf
                  "maximising each stage's coefficient at the smallest and the case's torque, minimising it "
                  "at the largest and the case's torque): inner bounds, values admissible inputs reach; "
                  "reachable_outer = [1, triangle-inequality bound over all phases at the smallest torque]: "
-                 "no admissible input lies above it", Tlo, Thi, nev);
+                 "no admissible input lies above it (not published where a planet may lose contact: "
+                 "then no such bound exists)", Tlo, Thi, nev);
         rc = gq_results_put_text(res, "loadshare_dynamic.interval_method", text, err);
     }
     return rc;
