@@ -207,7 +207,8 @@ static void src_short(const char *src, char *out, size_t n)
     else if (strstr(src, "u_num.modal.shapes_unit")) snprintf(out, n, "eigenvector bound%s%s", md ? " " : "", md ? md : "");
     else if (!strncmp(src, "loadshare_static.u_num.", 23)) snprintf(out, n, "position step halving, round-off");
     else if (!strncmp(src, "sweep.u_num.", 12)) snprintf(out, n, "grid step halving, ARKODE vs LTI");
-    else if (!strncmp(src, "loadshare_dynamic.u_num.", 24)) snprintf(out, n, "dynamic solver step halving");
+    else if (!strncmp(src, "loadshare_dynamic.", 18) && strstr(src, "u_num"))
+        snprintf(out, n, "dynamic solver step halving");   /* <analysis>.u_num.<q> and <analysis>.<q>.u_num */
     else snprintf(out, n, "%s", src);
 }
 
