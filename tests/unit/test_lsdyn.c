@@ -33,6 +33,7 @@
 #include "gq_model.h"
 #include "gq_ode.h"
 #include "gq_results.h"
+#include "fixtures.h"
 #include "../../src/analyses/loadshare_dyn.h"
 
 /* One stage of Lin & Parker (1999) order, module 2 mm, z = 18 / 27 / 72,
@@ -42,35 +43,8 @@ static void small_case(gq_case *c, double rpm)
     memset(c, 0, sizeof *c);
     snprintf(c->name, sizeof c->name, "lsdyn");
     c->n_stages = 1;
-    gq_stage_case *s = &c->stage[0];
-    double a = 20.0 * GQ_PI / 180.0, mod = 2e-3;
-    s->n_planets = 3;
-    for (int i = 0; i < 3; i++) {
-        s->psi_rad[i] = 2.0 * GQ_PI * i / 3;
-        s->k_sp_N_per_m[i] = 5e8;
-        s->k_rp_N_per_m[i] = 6e8;
-    }
-    s->alpha_s_rad = s->alpha_r_rad = a;
-    s->geom.present = 1;
-    s->geom.module_m = mod;
-    s->geom.alpha0_rad = a;
-    s->geom.sun.z = 18;
-    s->geom.planet.z = 27;
-    s->geom.ring.z = 72;
-    s->r_s_m = 18 * mod / 2 * cos(a);
-    s->r_p_m = 27 * mod / 2 * cos(a);
-    s->r_r_m = 72 * mod / 2 * cos(a);
-    s->r_c_m = (18 + 27) * mod / 2;
-    s->m_s_kg = 0.40; s->j_s_kg = 0.39;
-    s->m_p_kg = 0.66; s->j_p_kg = 0.61;
-    s->m_r_kg = 2.35; s->j_r_kg = 3.00;
-    s->m_c_kg = 5.43; s->j_c_kg = 6.29;
-    s->k_sx = s->k_sy = 1e8;
-    s->k_rx = s->k_ry = s->k_cx = s->k_cy = 1e8;
-    s->k_pr = s->k_pt = 1e8;
-    s->k_ru = 1e9;
-    s->k_cu = 1e9;
-    s->mesh_method = GQ_MESH_CONSTANT;
+    gqt_stage_18_27_72(&c->stage[0]);
+    c->stage[0].k_su = 0;     /* this suite's case has no torsional spring on the sun */
     c->input_speed_rad_s = rpm * 2.0 * GQ_PI / 60.0;
     c->input_torque_Nm = 50.0;
     c->damping.mesh_zeta = 0.05;
