@@ -41,5 +41,7 @@ int gq_ode_advance(gq_ode *o, double tout_s, double *y, gq_error *err);
 /* Counters since alloc. */
 long gq_ode_num_rhs(const gq_ode *o);
 long gq_ode_num_steps(const gq_ode *o);
+/* Steps rejected by the error test (each cost its stages' RHS evaluations). */
+long gq_ode_num_err_fails(const gq_ode *o);
 
 #endif

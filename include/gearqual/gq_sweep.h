@@ -92,6 +92,7 @@ typedef struct gq_sweep_out {
     double *peak_t_s;            /* n: time of that peak */
     long nsamples;               /* samples reduced */
     long nrhs, nsteps;           /* ARKODE: RHS evaluations, internal steps; LTI: 0, steps */
+    long nfails;                 /* ARKODE: steps rejected by the error test; LTI: 0 */
     /* private: last sample per coordinate */
     double *xl, *vl;
     double tl;
@@ -129,6 +130,15 @@ typedef struct gq_sweep_sys {
 
 int gq_sweep_run_arkode(const gq_sweep_profile *p, const gq_sweep_grid *g,
                         const gq_sweep_sys *sys, gq_sweep_out *o, gq_error *err);
+
+/* One evaluation of the ARKODE path's right-hand side y' = f(t, y) (2n
+** states x, v) in segment seg. rows_per_block: -1 the packed block-sparse
+** product the solver uses (its block height chosen for the CPU), 4 or 8 that
+** product with this block height, 0 the reference with the dense
+** -M^-1 [K C] (dgemv). They agree to round-off (unit test). GQ_EINPUT,
+** GQ_ENOMEM, GQ_ENUMERIC. */
+int gq_sweep_arkode_rhs(const gq_sweep_profile *p, const gq_sweep_sys *sys, int seg, double t_s,
+                        const double *y, double *ydot, int rows_per_block, gq_error *err);
 
 /* The windowed cross-check. The LTI run `full` (made with
 ** gq_sweep_out_keep_blocks) gives the exact state at any grid instant: for

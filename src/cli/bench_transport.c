@@ -132,24 +132,32 @@ int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedi
             ** ARKODE's 13-15 s there). That is another machine: for a
             ** like-for-like ratio run scripts/scipy_rk45_sweep.py on the
             ** matrices of --dump-sweep here and give its CPU seconds in
-            ** GQ_BENCH_SCIPY_RK45_S. */
+            ** GQ_BENCH_SCIPY_RK45_S (and, optionally, where and when in
+            ** GQ_BENCH_SCIPY_RK45_FROM). */
             const double scipy_ref_s = 340.0;
             const char *sh = getenv("GQ_BENCH_SCIPY_RK45_S");
+            const char *sfrom = getenv("GQ_BENCH_SCIPY_RK45_FROM");
             double scipy_here_s = sh && *sh ? atof(sh) : 0.0;
-            fprintf(out, "  sweep arkode %-11s %7.2f s simulated  wall %8.4f s (cpu %8.4f s)  %6.1fx real time  %ld steps, "
-                         "%ld RHS evaluations, %.2f us/step by cpu (DP5(4), rtol %g, atol %g; full sweep, --nightly)\n",
-                    phase_name(p.phase), p.t_end_s, wall, cpu, p.t_end_s / wall, oa->nsteps, oa->nrhs,
+            long natt = oa->nsteps + oa->nfails;
+            fprintf(out, "  sweep arkode %-11s %7.2f s simulated  wall %8.4f s (cpu %8.4f s)  %6.1fx real time  %ld steps "
+                         "(+ %ld rejected by the error test), %ld RHS evaluations (%.2f per attempted step), %.2f us/step "
+                         "by cpu (DP5(4), rtol %g, atol %g; full sweep, --nightly)\n",
+                    phase_name(p.phase), p.t_end_s, wall, cpu, p.t_end_s / wall, oa->nsteps, oa->nfails, oa->nrhs,
+                    (double)oa->nrhs / (double)(natt > 0 ? natt : 1),
                     1e6 * cpu / (double)(oa->nsteps > 0 ? oa->nsteps : 1), st.rtol, st.atol);
             fprintf(out, "  sweep arkode full / SciPy RK45 (%.0f s on the reference 2-core machine, not this one): %.2f %% "
                          "by cpu; ARKODE / LTI: %.0fx by cpu\n",
                     scipy_ref_s, 100.0 * cpu / scipy_ref_s, cpu / (lti_cpu > 0 ? lti_cpu : 1e-9));
             if (scipy_here_s > 0.0)
-                fprintf(out, "  sweep arkode full / SciPy RK45 on this machine (GQ_BENCH_SCIPY_RK45_S = %.1f s cpu): %.2f %% "
-                             "by cpu  [target <= 2 %%]\n",
-                        scipy_here_s, 100.0 * cpu / scipy_here_s);
+                fprintf(out, "  sweep arkode full / SciPy RK45 on this machine: %.2f %% by cpu  [target <= 2 %%]  (SciPy %.1f s "
+                             "process CPU time from GQ_BENCH_SCIPY_RK45_S: scripts/scipy_rk45_sweep.py, solve_ivp RK45 "
+                             "on the matrices of `gearqual bench --dump-sweep`, rtol %g, atol %g%s%s)\n",
+                        100.0 * cpu / scipy_here_s, scipy_here_s, st.rtol, st.atol, sfrom && *sfrom ? "; " : "",
+                        sfrom && *sfrom ? sfrom : "");
             else
                 fprintf(out, "  sweep arkode full / SciPy RK45 on this machine: not measured (run "
-                             "scripts/scipy_rk45_sweep.py on `gearqual bench --dump-sweep DIR`, set GQ_BENCH_SCIPY_RK45_S)\n");
+                             "scripts/scipy_rk45_sweep.py on `gearqual bench --dump-sweep DIR`, set GQ_BENCH_SCIPY_RK45_S "
+                             "to its CPU seconds and GQ_BENCH_SCIPY_RK45_FROM to where and when)\n");
             {
                 char v[64];
                 if (scipy_here_s > 0.0) {

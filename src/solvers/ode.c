@@ -32,6 +32,7 @@
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 
+#include "gq_hot.h"
 #include "gq_ode.h"
 
 struct gq_ode {
@@ -42,6 +43,7 @@ struct gq_ode {
     N_Vector y;          /* state handed to ARKODE */
     void *mem;           /* ERKStep memory */
     double t_s;          /* time of the last returned state */
+    double rtol, atol;   /* the error weights' tolerances (ode_ewt) */
     char last_msg[512];  /* last message of ARKODE's error handler */
 };
 
@@ -52,7 +54,7 @@ struct gq_ode {
 /* the package builds at -O2, where GCC vectorises no loop of unknown trip count */
 #define SIMD _Pragma("omp simd")
 
-static void k_linearsum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z)
+GQ_HOT static void k_linearsum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z)
 {
     const realtype *xd = VD(x), *yd = VD(y);
     realtype *zd = VD(z);
@@ -83,7 +85,7 @@ static void k_div(N_Vector x, N_Vector y, N_Vector z)
     SIMD
     for (sunindextype i = 0; i < n; i++) zd[i] = xd[i] / yd[i];
 }
-static void k_scale(realtype c, N_Vector x, N_Vector z)
+GQ_HOT static void k_scale(realtype c, N_Vector x, N_Vector z)
 {
     const realtype *xd = VD(x);
     realtype *zd = VD(z);
@@ -139,7 +141,7 @@ static realtype k_maxnorm(N_Vector x)
     for (sunindextype i = 0; i < n; i++) m = fabs(xd[i]) > m ? fabs(xd[i]) : m;
     return m;
 }
-static int k_linearcombination(int nv, realtype *c, N_Vector *X, N_Vector z)
+GQ_HOT static int k_linearcombination(int nv, realtype *c, N_Vector *X, N_Vector z)
 {
     realtype *restrict zd = VD(z);
     sunindextype n = VN(z);
@@ -175,7 +177,7 @@ static int k_linearcombination(int nv, realtype *c, N_Vector *X, N_Vector z)
     }
     return 0;
 }
-static int k_scaleaddmulti(int nv, realtype *a, N_Vector x, N_Vector *Y, N_Vector *Z)
+GQ_HOT static int k_scaleaddmulti(int nv, realtype *a, N_Vector x, N_Vector *Y, N_Vector *Z)
 {
     const realtype *xd = VD(x);
     sunindextype n = VN(x);
@@ -213,18 +215,43 @@ static void install_kernels(N_Vector v)
 ** ARK_REPTD_RHSFUNC_ERR / ARK_UNREC_RHSFUNC_ERR (GQ_ESOLVER). Without this a
 ** NaN passes the error test unnoticed and ERKStepEvolve never returns.
 ** */
+/* 1 when every x[i] is finite: x * 0 is NaN exactly when x is NaN or inf.
+** Eight independent sums, so the loop is not one chain of dependent adds. */
+GQ_HOT static int all_finite(const double *restrict x, int n)
+{
+    double z[8] = { 0 };
+    int i = 0;
+    for (; i + 7 < n; i += 8)
+#pragma omp simd
+        for (int k = 0; k < 8; k++) z[k] += x[i + k] * 0.0;
+    for (; i < n; i++) z[0] += x[i] * 0.0;
+    return ((z[0] + z[1]) + (z[2] + z[3])) + ((z[4] + z[5]) + (z[6] + z[7])) == 0.0;
+}
+
 static int ode_rhs(realtype t, N_Vector y, N_Vector ydot, void *user_data)
 {
     gq_ode *o = (gq_ode *)user_data;
     double *yd = N_VGetArrayPointer(ydot);
     int rc = o->f((double)t, N_VGetArrayPointer(y), yd, o->user);
     if (rc != 0) return rc;
-    /* one branch-free pass: x * 0 is NaN exactly when x is NaN or inf */
-    double z = 0.0;
-    const int n = o->n;
-#pragma omp simd reduction(+ : z)
-    for (int i = 0; i < n; i++) z += yd[i] * 0.0;
-    return z == 0.0 ? 0 : 1;
+    return all_finite(yd, o->n) ? 0 : 1;
+}
+
+/* ARKODE's error weights for scalar tolerances in one pass: w = 1 / (rtol |y| + atol),
+** the same operations in the same order as ARKODE's own (arkEwtSetSS: abs,
+** scale, add constant, inverse), so the same bits. ARKODE's test that the
+** denominator is positive always holds here (atol > 0; a NaN passes it as
+** it passes ARKODE's, and ode_rhs reports it). */
+GQ_HOT static int ode_ewt(N_Vector y, N_Vector w, void *user_data)
+{
+    const gq_ode *o = (const gq_ode *)user_data;
+    const realtype *restrict yd = VD(y);
+    realtype *restrict wd = VD(w);
+    const sunindextype n = VN(y);
+    const realtype rtol = o->rtol, atol = o->atol;
+    SIMD
+    for (sunindextype i = 0; i < n; i++) wd[i] = 1.0 / (rtol * fabs(yd[i]) + atol);
+    return 0;
 }
 
 /* ARKODE's error handler: keep the message, print nothing. */
@@ -288,6 +315,8 @@ gq_ode *gq_ode_alloc(int n, gq_ode_rhs f, void *user, double rtol, double atol,
     o->n = n;
     o->f = f;
     o->user = user;
+    o->rtol = rtol;
+    o->atol = atol;
     if (SUNContext_Create(NULL, &o->ctx) != 0) {
         gq_error_set(err, GQ_ESOLVER, NULL, 0, NULL, "SUNContext_Create failed");
         gq_ode_free(o);
@@ -315,6 +344,7 @@ gq_ode *gq_ode_alloc(int n, gq_ode_rhs f, void *user, double rtol, double atol,
         (flag = ERKStepSetUserData(o->mem, o)) != ARK_SUCCESS ||
         (flag = ERKStepSetTableNum(o->mem, ARKODE_DORMAND_PRINCE_7_4_5)) != ARK_SUCCESS ||
         (flag = ERKStepSStolerances(o->mem, rtol, atol)) != ARK_SUCCESS ||
+        (flag = ERKStepWFtolerances(o->mem, ode_ewt)) != ARK_SUCCESS ||
         (flag = ERKStepSetMaxNumSteps(o->mem, -1)) != ARK_SUCCESS) {
         ode_fail(o, err, GQ_ESOLVER, "setup", flag);
         gq_ode_free(o);
@@ -416,4 +446,11 @@ long gq_ode_num_steps(const gq_ode *o)
     long nst = 0;
     if (o && o->mem) ERKStepGetNumSteps(o->mem, &nst);
     return nst;
+}
+
+long gq_ode_num_err_fails(const gq_ode *o)
+{
+    long nef = 0;
+    if (o && o->mem) ERKStepGetNumErrTestFails(o->mem, &nef);
+    return nef;
 }

@@ -14,6 +14,7 @@
 #include <cblas.h>
 #include <lapacke.h>
 
+#include "gq_hot.h"
 #include "gq_ode.h"
 #include "gq_sweep.h"
 
@@ -416,15 +417,145 @@ done:
 }
 
 /* ---- ARKODE path ----------------------------------------------------------- */
+/*
+** The right-hand side y' = [v; B y - r a(t)] with B = -M^-1 [K C] (n x 2n) is
+** applied by a packed block-sparse product instead of a dense dgemv: M is
+** diagonal in the lumped models, so B's stiffness half keeps K's sparsity
+** (the two stages are blocks; in the flagship 376 of 1296 entries are
+** non-zero), while the damping half is dense (modal damping). B is cut into
+** row blocks of 4 or 8 rows; each block keeps only the columns whose
+** chunk is not all zero, values packed (ark_op). Skipping exact zeros
+** changes no term; the sum per row runs over four interleaved chains (the
+** loop is then bound by loads, not by the latency of one accumulator), so
+** it differs from dgemv's order only by round-off. A dense matrix is a valid
+** input (every chunk kept). ark_rhs_dense is the reference of the unit test.
+*/
+
+typedef struct {
+    int rb;        /* rows per block, 4 or 8 */
+    int nblk;      /* ceil(n / rb) */
+    int *cstart;   /* nblk + 1: block b's chunks are cstart[b] .. cstart[b+1]-1 */
+    int *col;      /* column of y of each chunk */
+    double *val;   /* rb values per chunk (rows past n are 0) */
+} ark_op;
 
 typedef struct {
     const gq_sweep_profile *p;
     const gq_sweep_sys *sys;
     int n, seg;
     double *B;      /* n x 2n: -M^-1 [K C] (at rest) or -M^-1 [Kb+Kw, C+G] (running) */
+    ark_op op;      /* B packed (see above) */
     double *minvb;  /* running: n x n_mesh, M^-1 b_m */
     double *rcur;   /* running: r(t) */
+    /* a(t) of the last call: the stages c = 1 of Dormand-Prince (6th, 7th)
+    ** share t, and an exact repeat of (seg, t) gives the same value */
+    double a_t, a_val;
+    int a_seg;
 } ark_user;
+
+/* Rows per block: 8 (one AVX-512 vector) where the CPU has AVX-512, else 4
+** (one AVX2 vector). Measured on the flagship's 36 x 72 operator: 8 rows
+** with AVX-512 about 0.17 us a product, 4 rows 0.19 us with either AVX2 or
+** AVX-512, 8 rows with AVX2 0.37 us (dgemv 0.22 us). The two heights group
+** the terms of a row differently: results differ by round-off between such
+** machines (as OpenBLAS's CPU-specific kernels already make them). */
+static int ark_rows_per_block(void)
+{
+#if defined(__GNUC__) && defined(__x86_64__)
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") ? 8 : 4;
+#else
+    return 4;
+#endif
+}
+
+static void ark_op_free(ark_op *op)
+{
+    free(op->cstart);
+    free(op->col);
+    free(op->val);
+    memset(op, 0, sizeof *op);
+}
+
+/* Pack the n x nc column-major A (leading dimension n) into op with rb rows
+** per block. GQ_ENOMEM. */
+static int ark_op_build(int n, int nc, const double *A, int rb, ark_op *op)
+{
+    memset(op, 0, sizeof *op);
+    op->rb = rb;
+    op->nblk = (n + rb - 1) / rb;
+    size_t cap = (size_t)op->nblk * (size_t)nc;
+    op->cstart = malloc((size_t)(op->nblk + 1) * sizeof *op->cstart);
+    op->col = malloc((cap > 0 ? cap : 1) * sizeof *op->col);
+    op->val = calloc((cap > 0 ? cap : 1) * (size_t)rb, sizeof *op->val);
+    if (!op->cstart || !op->col || !op->val) {
+        ark_op_free(op);
+        return GQ_ENOMEM;
+    }
+    int k = 0;
+    for (int b = 0; b < op->nblk; b++) {
+        op->cstart[b] = k;
+        int r0 = b * rb, r1 = r0 + rb < n ? r0 + rb : n;
+        for (int j = 0; j < nc; j++) {
+            int nz = 0;
+            for (int i = r0; i < r1; i++) nz |= A[i + (size_t)j * n] != 0.0;
+            if (!nz) continue;
+            op->col[k] = j;
+            for (int i = r0; i < r1; i++) op->val[(size_t)k * rb + (i - r0)] = A[i + (size_t)j * n];
+            k++;
+        }
+    }
+    op->cstart[op->nblk] = k;
+    return GQ_OK;
+}
+
+/* out = A y - r a over the packed chunks (out and r: n entries), for RB rows
+** per block (a constant, so that each clone keeps the four chains in vector
+** registers). */
+#define ARK_OP_APPLY(NAME, RB)                                                                           \
+    GQ_HOT static void NAME(const ark_op *op, int n, const double *restrict y, const double *restrict r, \
+                            double a, double *restrict out)                                              \
+    {                                                                                                    \
+        const int *restrict col = op->col;                                                               \
+        for (int b = 0; b < op->nblk; b++) {                                                             \
+            double a0[RB] = { 0 }, a1[RB] = { 0 }, a2[RB] = { 0 }, a3[RB] = { 0 };                       \
+            int k = op->cstart[b];                                                                       \
+            const int e = op->cstart[b + 1];                                                             \
+            const double *restrict v = op->val + (size_t)k * RB;                                         \
+            for (; k + 3 < e; k += 4, v += 4 * RB) {                                                     \
+                const double y0 = y[col[k]], y1 = y[col[k + 1]], y2 = y[col[k + 2]], y3 = y[col[k + 3]]; \
+                _Pragma("omp simd") for (int i = 0; i < RB; i++)                                         \
+                {                                                                                        \
+                    a0[i] += v[i] * y0;                                                                  \
+                    a1[i] += v[RB + i] * y1;                                                             \
+                    a2[i] += v[2 * RB + i] * y2;                                                         \
+                    a3[i] += v[3 * RB + i] * y3;                                                         \
+                }                                                                                        \
+            }                                                                                            \
+            for (; k < e; k++, v += RB) {                                                                \
+                const double y0 = y[col[k]];                                                             \
+                _Pragma("omp simd") for (int i = 0; i < RB; i++) a0[i] += v[i] * y0;                     \
+            }                                                                                            \
+            const int r0 = b * RB;                                                                       \
+            if (r0 + RB <= n) {                                                                          \
+                _Pragma("omp simd") for (int i = 0; i < RB; i++) out[r0 + i] =                           \
+                    ((a0[i] + a1[i]) + (a2[i] + a3[i])) - r[r0 + i] * a;                                 \
+            } else {                                                                                     \
+                for (int i = 0; r0 + i < n; i++)                                                         \
+                    out[r0 + i] = ((a0[i] + a1[i]) + (a2[i] + a3[i])) - r[r0 + i] * a;                   \
+            }                                                                                            \
+        }                                                                                                \
+    }
+ARK_OP_APPLY(ark_op_apply4, 4)
+ARK_OP_APPLY(ark_op_apply8, 8)
+
+static void ark_op_apply(const ark_op *op, int n, const double *y, const double *r, double a, double *out)
+{
+    if (op->rb == 8)
+        ark_op_apply8(op, n, y, r, a, out);
+    else
+        ark_op_apply4(op, n, y, r, a, out);
+}
 
 static void r_running(const gq_sweep_sys *sys, double t, double *r)
 {
@@ -443,7 +574,53 @@ static void r_running(const gq_sweep_sys *sys, double t, double *r)
     }
 }
 
+/* a(t) of the current segment, the last value reused at an identical (seg, t) */
+static double ark_accel(ark_user *u, double t)
+{
+    if (u->a_seg != u->seg || u->a_t != t) {
+        u->a_val = gq_sweep_accel_seg(u->p, u->seg, t, NULL);
+        u->a_t = t;
+        u->a_seg = u->seg;
+    }
+    return u->a_val;
+}
+
+/* r(t): the running model's rotating influence vector, else the fixed one */
+static const double *ark_r(ark_user *u, double t)
+{
+    if (!u->sys->running) return u->sys->r;
+    r_running(u->sys, t, u->rcur);
+    return u->rcur;
+}
+
+/* The running model's mesh terms: acc -= M^-1 b_m k_m(t) (b_m . x) per mesh. */
+static void ark_mesh(ark_user *u, double t, const double *y, double *acc)
+{
+    const gq_model *m = u->sys->m;
+    const int n = u->n;
+    for (int e = 0; e < m->n_mesh; e++) {
+        const gq_mesh *me = &m->mesh[e];
+        double d = 0.0;
+        for (int z = 0; z < me->nnz; z++) d += me->coef[z] * y[me->idx[z]];
+        double f = gq_model_mesh_k(m, e, t) * d;
+        const double *mb = u->minvb + (size_t)e * n;
+        for (int q = 0; q < n; q++) acc[q] -= mb[q] * f;
+    }
+}
+
 static int ark_rhs(double t, const double *y, double *ydot, void *user)
+{
+    ark_user *u = user;
+    const int n = u->n;
+    double a = ark_accel(u, t);
+    memcpy(ydot, y + n, (size_t)n * sizeof(double));
+    ark_op_apply(&u->op, n, y, ark_r(u, t), a, ydot + n);
+    if (u->sys->running) ark_mesh(u, t, y, ydot + n);
+    return 0;
+}
+
+/* The same right-hand side with the dense B (OpenBLAS dgemv) and a(t) evaluated every call. */
+static int ark_rhs_dense(double t, const double *y, double *ydot, void *user)
 {
     ark_user *u = user;
     const int n = u->n;
@@ -451,20 +628,8 @@ static int ark_rhs(double t, const double *y, double *ydot, void *user)
     memcpy(ydot, y + n, (size_t)n * sizeof(double));
     double *acc = ydot + n;
     cblas_dgemv(CblasColMajor, CblasNoTrans, n, 2 * n, 1.0, u->B, n, y, 1, 0.0, acc, 1);
-    const double *r = u->sys->r;
-    if (u->sys->running) {
-        const gq_model *m = u->sys->m;
-        r_running(u->sys, t, u->rcur);
-        r = u->rcur;
-        for (int e = 0; e < m->n_mesh; e++) {
-            const gq_mesh *me = &m->mesh[e];
-            double d = 0.0;
-            for (int z = 0; z < me->nnz; z++) d += me->coef[z] * y[me->idx[z]];
-            double f = gq_model_mesh_k(m, e, t) * d;
-            const double *mb = u->minvb + (size_t)e * n;
-            for (int q = 0; q < n; q++) acc[q] -= mb[q] * f;
-        }
-    }
+    const double *r = ark_r(u, t);
+    if (u->sys->running) ark_mesh(u, t, y, acc);
     for (int q = 0; q < n; q++) acc[q] -= r[q] * a;
     return 0;
 }
@@ -477,8 +642,9 @@ static int minv_times(int n, const double *Mchol, const double *A, double *B, in
     return (int)LAPACKE_dpotrs(LAPACK_COL_MAJOR, 'L', n, n, Mchol, n, B, ldb);
 }
 
-/* Build the right-hand side's constant matrices of sys into u. */
-static int ark_setup(const gq_sweep_profile *p, const gq_sweep_sys *sys, ark_user *u, gq_error *err)
+/* Build the right-hand side's constant matrices of sys into u; rb rows per
+** block of the packed operator (0: the machine's choice). */
+static int ark_setup(const gq_sweep_profile *p, const gq_sweep_sys *sys, int rb, ark_user *u, gq_error *err)
 {
     const int n = sys->n;
     size_t nn = (size_t)n * (size_t)n;
@@ -515,6 +681,11 @@ static int ark_setup(const gq_sweep_profile *p, const gq_sweep_sys *sys, ark_use
             if (LAPACKE_dpotrs(LAPACK_COL_MAJOR, 'L', n, 1, Mc, n, mb, n) != 0) goto numfail;
         }
     }
+    if (ark_op_build(n, 2 * n, u->B, rb > 0 ? rb : ark_rows_per_block(), &u->op)) {
+        rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "sweep (ARKODE): out of memory");
+        goto done;
+    }
+    u->a_seg = -1;
     goto done;
 numfail:
     rc = gq_error_set(err, GQ_ENUMERIC, NULL, 0, NULL, "sweep (ARKODE): dpotrs failed");
@@ -529,7 +700,26 @@ static void ark_teardown(ark_user *u)
     free(u->B);
     free(u->minvb);
     free(u->rcur);
+    ark_op_free(&u->op);
     u->B = u->minvb = u->rcur = NULL;
+}
+
+int gq_sweep_arkode_rhs(const gq_sweep_profile *p, const gq_sweep_sys *sys, int seg, double t_s,
+                        const double *y, double *ydot, int rows_per_block, gq_error *err)
+{
+    if (!p || !sys || !y || !ydot || seg < 0 || seg >= p->nseg ||
+        !(rows_per_block == -1 || rows_per_block == 0 || rows_per_block == 4 || rows_per_block == 8))
+        return gq_error_set(err, GQ_EINPUT, NULL, 0, NULL, "gq_sweep_arkode_rhs: bad argument");
+    if (sys->running && (!sys->m || !sys->c))
+        return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "sweep: running model needs the model and case");
+    ark_user u;
+    int rc = ark_setup(p, sys, rows_per_block > 0 ? rows_per_block : 0, &u, err);
+    if (!rc) {
+        u.seg = seg;
+        rc = rows_per_block == 0 ? ark_rhs_dense(t_s, y, ydot, &u) : ark_rhs(t_s, y, ydot, &u);
+    }
+    ark_teardown(&u);
+    return rc;
 }
 
 /* ARKODE through grid steps k0+1 .. k0+nc of block b: samples into X, V; y the state. */
@@ -557,7 +747,7 @@ int gq_sweep_run_arkode(const gq_sweep_profile *p, const gq_sweep_grid *g,
     double *y = calloc(2 * (size_t)n, sizeof *y);
     double *X = malloc((size_t)n * SW_CHUNK * sizeof *X), *V = malloc((size_t)n * SW_CHUNK * sizeof *V);
     gq_ode *ode = NULL;
-    if ((rc = ark_setup(p, sys, &u, err))) goto done;
+    if ((rc = ark_setup(p, sys, 0, &u, err))) goto done;
     if (!y || !X || !V) {
         rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "sweep (ARKODE): out of memory");
         goto done;
@@ -584,6 +774,7 @@ int gq_sweep_run_arkode(const gq_sweep_profile *p, const gq_sweep_grid *g,
     }
     o->nrhs = gq_ode_num_rhs(ode);
     o->nsteps = gq_ode_num_steps(ode);
+    o->nfails = gq_ode_num_err_fails(ode);
     finish(p, o);
 done:
     gq_ode_free(ode);
@@ -630,7 +821,7 @@ int gq_sweep_run_windows(const gq_sweep_profile *p, const gq_sweep_grid *g, gq_l
     double *X = malloc((size_t)n * SW_CHUNK * sizeof *X), *V = malloc((size_t)n * SW_CHUNK * sizeof *V);
     double *a = malloc((SW_CHUNK + 1) * sizeof *a), *da = malloc((SW_CHUNK + 1) * sizeof *da);
     gq_ode *ode = NULL;
-    if ((rc = ark_setup(p, sys, &u, err))) goto done;
+    if ((rc = ark_setup(p, sys, 0, &u, err))) goto done;
     if (!y || !X || !V || !a || !da) {
         rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "sweep windows: out of memory");
         goto done;
@@ -703,6 +894,7 @@ int gq_sweep_run_windows(const gq_sweep_profile *p, const gq_sweep_grid *g, gq_l
     }
     oa->nrhs = gq_ode_num_rhs(ode);
     oa->nsteps = gq_ode_num_steps(ode);
+    oa->nfails = gq_ode_num_err_fails(ode);
     ol->nsteps = lsteps;
     finish(p, ol);
     finish(p, oa);

@@ -839,6 +839,98 @@ START_TEST(test_sweep_running_model_lp3)
 }
 END_TEST
 
+/* max_i |a_i - b_i| / max_i |b_i| over n entries */
+static double rel_maxdiff(const double *a, const double *b, int n)
+{
+    double d = 0.0, s = 0.0;
+    for (int i = 0; i < n; i++) {
+        d = fmax(d, fabs(a[i] - b[i]));
+        s = fmax(s, fabs(b[i]));
+    }
+    return s > 0.0 ? d / s : d;
+}
+
+/* The packed block-sparse right-hand side of the ARKODE path (4 and 8 rows
+** per block, and the solver's own choice) against the dense reference
+** -M^-1 [K C] y - r a (dgemv) at random states: equal to round-off, the
+** rates half equal to v exactly. Systems: a 5-DOF chain with a full mass
+** matrix (n not a multiple of 4: a partial block; M not diagonal: B dense),
+** and Lin & Parker N = 3 (18 DOF, sparse K) at rest and as the running
+** model (the mesh terms one by one, rotating r) with the carrier turning
+** at 200 rad/s, at a time where r differs from its value at t = 0. A wrong column, block or chunk gives
+** an O(1) difference. */
+START_TEST(test_sweep_arkode_rhs_packed)
+{
+    gq_error err;
+    gq_sweep_profile p;
+    short_profile(&p, GQ_SWEEP_DISPLACEMENT, 1e-4, 20.0, 200.0);
+    ck_assert_int_eq(gq_sweep_profile_init(&p, &err), GQ_OK);
+    double y[128], f0[128], f1[128];
+    unsigned long long s = 12345;
+    for (int i = 0; i < 128; i++) { /* deterministic pseudo-random state in [-1, 1) */
+        s = s * 6364136223846793005ULL + 1442695040888963407ULL;
+        y[i] = (double)(s >> 11) / 9007199254740992.0 * 2.0 - 1.0;
+    }
+    /* 5-DOF chain, full (consistent-like) mass matrix */
+    enum { N5 = 5 };
+    double M[N5 * N5] = { 0 }, K[N5 * N5] = { 0 }, C[N5 * N5], r[N5];
+    for (int i = 0; i < N5; i++) {
+        M[i + i * N5] = 2.0 + i;
+        if (i + 1 < N5) M[i + (i + 1) * N5] = M[i + 1 + i * N5] = 0.3;
+        K[i + i * N5] = 2e6;
+        if (i + 1 < N5) K[i + (i + 1) * N5] = K[i + 1 + i * N5] = -1e6;
+        r[i] = 1.0;
+    }
+    gq_damping d = modal_damping(0.02);
+    ck_assert_int_eq(gq_damping_matrix(&d, N5, M, K, C, &err), GQ_OK);
+    gq_sweep_sys chain = { N5, M, C, K, r, GQ_DIR_Y, 0, NULL, NULL, 1e-8, 1e-14 };
+    ck_assert_int_eq(gq_sweep_arkode_rhs(&p, &chain, 0, 0.37, y, f0, 0, &err), GQ_OK);
+    static const int rbs[] = { -1, 4, 8 };
+    for (int k = 0; k < 3; k++) {
+        ck_assert_int_eq(gq_sweep_arkode_rhs(&p, &chain, 0, 0.37, y, f1, rbs[k], &err), GQ_OK);
+        ck_assert_mem_eq(f1, y + N5, N5 * sizeof *f1);
+        ck_assert_double_lt(rel_maxdiff(f1 + N5, f0 + N5, N5), 1e-13);
+    }
+    /* Lin & Parker N = 3, at rest and running */
+    gq_ini *ini = NULL;
+    gq_case *c = NULL;
+    gq_model *m = NULL;
+    lp3_load(NULL, &ini, &c, &m);
+    int n = m->ndof;
+    ck_assert_int_le(2 * n, 128);
+    double *Kl = malloc(n * n * sizeof *Kl), *Cl = malloc(n * n * sizeof *Cl), rl[64];
+    gq_model_stiffness(m, Kl);
+    ck_assert_int_eq(gq_damping_matrix(&c->damping, n, m->M, Kl, Cl, &err), GQ_OK);
+    ck_assert_int_eq(gq_base_influence(c, m, GQ_DIR_Y, rl, &err), GQ_OK);
+    gq_sweep_sys rest = { n, m->M, Cl, Kl, rl, GQ_DIR_Y, 0, m, c, 1e-8, 1e-14 };
+    gq_sweep_sys run = rest;
+    run.running = 1;
+    m->omega_c_rad_s[0] = 200.0; /* a turning carrier (LP 1999 has it at rest): r(t) rotates */
+    const gq_sweep_sys *systems[2] = { &rest, &run };
+    for (int q = 0; q < 2; q++) {
+        for (int i = 0; i < n; i++) y[i] *= 1e-5; /* displacements of the order of the mesh deflections */
+        ck_assert_msg(gq_sweep_arkode_rhs(&p, systems[q], 0, 0.0123, y, f0, 0, &err) == GQ_OK, "%s", err.msg);
+        for (int k = 0; k < 3; k++) {
+            ck_assert_int_eq(gq_sweep_arkode_rhs(&p, systems[q], 0, 0.0123, y, f1, rbs[k], &err), GQ_OK);
+            ck_assert_mem_eq(f1, y + n, n * sizeof *f1);
+            ck_assert_double_lt(rel_maxdiff(f1 + n, f0 + n, n), 1e-13);
+        }
+    }
+    /* the running model differs from the model at rest here (the branch is exercised) */
+    double f2[128];
+    ck_assert_int_eq(gq_sweep_arkode_rhs(&p, &rest, 0, 0.0123, y, f2, -1, &err), GQ_OK);
+    ck_assert_double_gt(rel_maxdiff(f1 + n, f2 + n, n), 1e-9);
+    /* bad arguments */
+    ck_assert_int_eq(gq_sweep_arkode_rhs(&p, &rest, 1, 0.0, y, f1, -1, &err), GQ_EINPUT);
+    ck_assert_int_eq(gq_sweep_arkode_rhs(&p, &rest, 0, 0.0, y, f1, 5, &err), GQ_EINPUT);
+    free(Kl);
+    free(Cl);
+    gq_model_free(m);
+    gq_case_free(c);
+    gq_ini_free(ini);
+}
+END_TEST
+
 START_TEST(test_random_analysis_lp3)
 {
     /* eq. 23 on LP N = 3: FRF direct = modal, input 19.3 g rms, Welch RMS of
@@ -929,6 +1021,7 @@ Suite *suite_transport(void)
     tcase_add_test(tc, test_base_influence_rigid);
     tcase_add_test(tc, test_sweep_analysis_lp3);
     tcase_add_test(tc, test_sweep_running_model_lp3);
+    tcase_add_test(tc, test_sweep_arkode_rhs_packed);
     tcase_add_test(tc, test_random_analysis_lp3);
     suite_add_tcase(s, tc);
     return s;
