@@ -87,6 +87,14 @@ int gq_io_sha256_file(const char *path, char hex[65], gq_error *err);
 FILE *gq_io_open_tmp(const char *path, char *tmp, size_t ntmp, gq_error *err);
 int gq_io_commit_tmp(FILE *f, const char *tmp, const char *path, gq_error *err);
 void gq_io_abort_tmp(FILE *f, const char *tmp);
+/* The whole of text, then tail (either may be NULL), written to path by
+** write-then-rename. */
+int gq_io_write_text(const char *path, const char *text, const char *tail, gq_error *err);
+/* The whole file as a NUL-terminated string (malloc'd; *len its length when
+** len is not NULL), or NULL with err set: GQ_EIO when it cannot be opened or
+** read or holds more than GQ_IO_TEXT_MAX bytes, GQ_ENOMEM. */
+#define GQ_IO_TEXT_MAX (64 << 20)
+char *gq_io_read_text(const char *path, size_t *len, gq_error *err);
 
 /* SHA-256 (FIPS 180-4), streaming: nettle's sha256 (src/io/digest.c). */
 typedef struct gq_sha256 {

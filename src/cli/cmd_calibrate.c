@@ -80,51 +80,6 @@ static int fail(const gq_error *e)
     return (e->code == GQ_EINPUT || e->code == GQ_EIO) ? 2 : 3;
 }
 
-static char *read_text(const char *path, gq_error *err)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        gq_error_set(err, GQ_EIO, path, 0, NULL, "cannot open for reading");
-        return NULL;
-    }
-    size_t cap = 65536, n = 0;
-    char *s = malloc(cap);
-    while (s) {
-        size_t r = fread(s + n, 1, cap - n - 1, f);
-        n += r;
-        if (n + 1 < cap) break;
-        cap *= 2;
-        char *q = realloc(s, cap);
-        if (!q) {
-            free(s);
-            s = NULL;
-        } else {
-            s = q;
-        }
-    }
-    int bad = ferror(f);
-    fclose(f);
-    if (!s || bad) {
-        free(s);
-        gq_error_set(err, bad ? GQ_EIO : GQ_ENOMEM, path, 0, NULL, bad ? "read error" : "out of memory");
-        return NULL;
-    }
-    s[n] = 0;
-    return s;
-}
-
-static int write_text(const char *path, const char *text, gq_error *err)
-{
-    char tmp[1200];
-    FILE *f = gq_io_open_tmp(path, tmp, sizeof tmp, err);
-    if (!f) return err->code ? err->code : GQ_EIO;
-    if (fputs(text, f) < 0) {
-        gq_io_abort_tmp(f, tmp);
-        return gq_error_set(err, GQ_EIO, path, 0, NULL, "write error");
-    }
-    return gq_io_commit_tmp(f, tmp, path, err);
-}
-
 /* Progress on stderr and the time budget (wall clock, checked after each start). */
 typedef struct progress_ctx {
     struct timespec t0;
@@ -290,18 +245,8 @@ static int write_json(const char *path, const gq_calib_spec *sp, const gq_calib_
     char *text = json_dumps(root, JSON_INDENT(1) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(10));
     json_decref(root);
     if (!text) return gq_error_set(err, GQ_ENOMEM, path, 0, NULL, "out of memory (JSON)");
-    size_t n = strlen(text);
-    char *t2 = malloc(n + 2);
-    if (!t2) {
-        free(text);
-        return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
-    }
-    memcpy(t2, text, n);
-    t2[n] = '\n';
-    t2[n + 1] = 0;
+    int rc = gq_io_write_text(path, text, "\n", err);
     free(text);
-    int rc = write_text(path, t2, err);
-    free(t2);
     return rc;
 }
 
@@ -525,7 +470,7 @@ int gq_cmd_calibrate(int argc, char **argv)
              res->converged ? "converged" : "max_iter reached", res->cost_prior, res->cost,
              100 * res->max_rel_err, nt, nb);
 
-    if (!(text = read_text(mpath, &err))) { rc = err.code; goto done; }
+    if (!(text = gq_io_read_text(mpath, NULL, &err))) { rc = err.code; goto done; }
     if (posterior_only) { /* the values and the status line as they are */
         if (!(newtext = malloc(strlen(text) + 1))) {
             rc = gq_error_set(&err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
@@ -555,7 +500,7 @@ int gq_cmd_calibrate(int argc, char **argv)
         free(newtext);
         newtext = t2;
     }
-    if ((rc = write_text(file, newtext, &err))) goto done;
+    if ((rc = gq_io_write_text(file, newtext, NULL, &err))) goto done;
     if ((rc = verify(file, case_dir, res, &err))) goto done;
     char jpath[1200], tpath[1200];
     snprintf(jpath, sizeof jpath, "%s.calibration.json", file);
@@ -565,7 +510,7 @@ int gq_cmd_calibrate(int argc, char **argv)
         rc = gq_error_set(&err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
         goto done;
     }
-    if ((rc = write_text(tpath, tab, &err))) goto done;
+    if ((rc = gq_io_write_text(tpath, tab, NULL, &err))) goto done;
     fputs(tab, stdout);
     fprintf(stderr, "gearqual calibrate: wrote %s, %s, %s\n", file, jpath, tpath);
     if (!posterior_only && (!res->converged || nb > 0)) exit_code = 1;

@@ -45,34 +45,6 @@ static int fail(const gq_error *e)
     return (e->code == GQ_EINPUT || e->code == GQ_EIO) ? 2 : 3;
 }
 
-static char *read_text(const char *path, gq_error *err)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        gq_error_set(err, GQ_EIO, path, 0, NULL, "cannot open for reading");
-        return NULL;
-    }
-    size_t cap = 65536, n = 0;
-    char *s = malloc(cap);
-    while (s) {
-        size_t r = fread(s + n, 1, cap - n - 1, f);
-        n += r;
-        if (n + 1 < cap) break;
-        cap *= 2;
-        char *q = realloc(s, cap);
-        if (!q) { free(s); s = NULL; } else s = q;
-    }
-    int bad = ferror(f);
-    fclose(f);
-    if (!s || bad) {
-        free(s);
-        gq_error_set(err, bad ? GQ_EIO : GQ_ENOMEM, path, 0, NULL, bad ? "read error" : "out of memory");
-        return NULL;
-    }
-    s[n] = 0;
-    return s;
-}
-
 int gq_cmd_fit_torque(int argc, char **argv)
 {
     const char *case_dir = NULL, *file = NULL;
@@ -123,7 +95,7 @@ int gq_cmd_fit_torque(int argc, char **argv)
         goto done;
     }
     if ((rc = gq_ls_torque_fit_run(c, m, cfg, t->quantity, t->values[0], &fit, &err))) goto done;
-    if ((text = read_text(mpath, &err)) == NULL) { rc = err.code; goto done; }
+    if ((text = gq_io_read_text(mpath, NULL, &err)) == NULL) { rc = err.code; goto done; }
     /* the prior is the estimate before the first fit: kept across re-fits */
     double prior = fit.torque0_Nm;
     const char *pp = strstr(text, "[calibrated by gearqual fit-torque; prior ");

@@ -66,22 +66,6 @@ static int report_err(const gq_error *e)
     return e->code == GQ_EINPUT || e->code == GQ_EIO || e->code == GQ_ENOMEM ? 2 : 1;
 }
 
-static char *slurp(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    if (fseek(f, 0, SEEK_END) != 0) { fclose(f); return NULL; }
-    long n = ftell(f);
-    if (n < 0 || n > (64L << 20)) { fclose(f); return NULL; }
-    rewind(f);
-    char *b = malloc((size_t)n + 1);
-    if (b && fread(b, 1, (size_t)n, f) != (size_t)n) { free(b); b = NULL; }
-    if (b) b[n] = 0;
-    if (b && len) *len = (size_t)n;
-    fclose(f);
-    return b;
-}
-
 static int mkdir_p(const char *path, gq_error *err)
 {
     char b[P_MAX];
@@ -117,15 +101,6 @@ static void remove_tree(const char *path)
         rmdir(path);
     } else
         unlink(path);
-}
-
-static int write_text(const char *path, const char *text, gq_error *err)
-{
-    char tmp[1100];
-    FILE *f = gq_io_open_tmp(path, tmp, sizeof tmp, err);
-    if (!f) return err ? err->code : GQ_EIO;
-    fputs(text, f);
-    return gq_io_commit_tmp(f, tmp, path, err);
 }
 
 /* The gearqual the executors start: $GQ_GEARQUAL when set (the test suite's
@@ -206,7 +181,7 @@ static void state_of(const study_dir *d, int i, run_state *r)
     r->exit_code = -1;
     char path[P_MAX];
     gq_sfmt(path, sizeof path, "%s/status/%s.status", d->dir, d->p->name[i]);
-    char *t = slurp(path, NULL);
+    char *t = gq_io_read_text(path, NULL, NULL);
     if (!t) {
         r->state = ST_MISSING;
         gq_sfmt(r->msg, sizeof r->msg, "run %s has no result (never ran, still running, or killed): %s absent", d->p->name[i], path);
@@ -218,7 +193,7 @@ static void state_of(const study_dir *d, int i, run_state *r)
         r->state = ST_FAILED;
         char log[P_MAX];
         gq_sfmt(log, sizeof log, "%s/logs/%s.log", d->dir, d->p->name[i]);
-        char *lt = slurp(log, NULL), last[300] = "";
+        char *lt = gq_io_read_text(log, NULL, NULL), last[300] = "";
         if (lt) { /* the log's first line naming an error: gearqual prints file:line: key: message */
             char *e = strstr(lt, "gearqual: ");
             for (char *c = lt; c && *c; c = strchr(c, '\n') ? strchr(c, '\n') + 1 : NULL)
@@ -348,15 +323,8 @@ static int dump_json(json_t *j, const char *path, gq_error *err)
 {
     char *t = json_dumps(j, JSON_INDENT(1) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(17));
     if (!t) return gq_error_set(err, GQ_ENOMEM, path, 0, NULL, "out of memory");
-    size_t l = strlen(t);
-    char *t2 = malloc(l + 2);
-    if (!t2) { free(t); return gq_error_set(err, GQ_ENOMEM, path, 0, NULL, "out of memory"); }
-    memcpy(t2, t, l);
-    t2[l] = '\n';
-    t2[l + 1] = 0;
+    int rc = gq_io_write_text(path, t, "\n", err);
     free(t);
-    int rc = write_text(path, t2, err);
-    free(t2);
     return rc;
 }
 
@@ -392,7 +360,7 @@ static int cmd_plan(int argc, char **argv)
     if (s->base[0] == '/') gq_sfmt(base, sizeof base, "%s", s->base);
     else gq_sfmt(base, sizeof base, "%s/%s", sdir, s->base);
     gq_sfmt(path, sizeof path, "%s/model.ini", base);
-    base_model = slurp(path, NULL);
+    base_model = gq_io_read_text(path, NULL, NULL);
     if (!base_model) {
         rc = gq_error_set(&err, GQ_EINPUT, study, gq_ini_find(ini, "study", "base")->line, "study.base",
                           "cannot read the base case's model.ini (%s): %s", path, strerror(errno));
@@ -408,21 +376,21 @@ static int cmd_plan(int argc, char **argv)
     if ((rc = gq_study_expand(s, &p, &err))) goto done;
     if (s->checks == GQ_STUDY_CHECKS_BASE) {
         gq_sfmt(path, sizeof path, "%s/expected.ini", base);
-        base_expected = slurp(path, NULL);
+        base_expected = gq_io_read_text(path, NULL, NULL);
         if (!base_expected) {
             rc = gq_error_set(&err, GQ_EINPUT, study, gq_ini_find(ini, "study", "base")->line, "study.base",
                               "cannot read the base case's expected.ini (%s): %s", path, strerror(errno));
             goto done;
         }
     }
-    study_text = slurp(study, NULL);
+    study_text = gq_io_read_text(study, NULL, NULL);
     if (!study_text) { rc = gq_error_set(&err, GQ_EIO, study, 0, NULL, "cannot read: %s", strerror(errno)); goto done; }
 
     /* a folder holding a different plan is refused, the same plan is planned again (repairs case files) */
     j = plan_json(s, p, sha);
     pj = json_dumps(j, JSON_INDENT(1) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(17));
     gq_sfmt(path, sizeof path, "%s/plan.json", out);
-    old = slurp(path, NULL);
+    old = gq_io_read_text(path, NULL, NULL);
     if (old) {
         size_t lo = strlen(old);
         if (lo && old[lo - 1] == '\n') old[--lo] = 0;
@@ -456,10 +424,10 @@ static int cmd_plan(int argc, char **argv)
         gq_sfmt(cdir, sizeof cdir, "%s/cases/%s", staging, p->name[i]);
         rc = mkdir_p(cdir, &err);
         gq_sfmt(path, sizeof path, "%s/model.ini", cdir);
-        if (!rc) rc = write_text(path, text, &err);
+        if (!rc) rc = gq_io_write_text(path, text, NULL, &err);
         free(text);
         gq_sfmt(path, sizeof path, "%s/expected.ini", cdir);
-        if (!rc && base_expected) rc = write_text(path, base_expected, &err);
+        if (!rc && base_expected) rc = gq_io_write_text(path, base_expected, NULL, &err);
         if (!rc && (rc = validate_case(cdir, base_expected != NULL, &err))) {
             /* name the planned file as it will be after planning */
             char fixed[sizeof err.file];
@@ -475,10 +443,10 @@ static int cmd_plan(int argc, char **argv)
     }
     if (rc) goto done;
     gq_sfmt(path, sizeof path, "%s/study.ini", staging);
-    if ((rc = write_text(path, study_text, &err))) goto done;
+    if ((rc = gq_io_write_text(path, study_text, NULL, &err))) goto done;
     if (s->sampling == GQ_SAMPLING_POSTERIOR) {   /* the posterior as planned, for the executors and the merge */
         gq_sfmt(path, sizeof path, "%s/base_model.ini", staging);
-        if ((rc = write_text(path, base_model, &err))) goto done;
+        if ((rc = gq_io_write_text(path, base_model, NULL, &err))) goto done;
     }
     gq_sfmt(path, sizeof path, "%s/plan.json", staging);
     if ((rc = dump_json(j, path, &err))) goto done;
@@ -496,7 +464,7 @@ static int cmd_plan(int argc, char **argv)
             l += (size_t)snprintf(csv + l, cap - l, "\n");
         }
         gq_sfmt(path, sizeof path, "%s/plan.csv", staging);
-        rc = write_text(path, csv, &err);
+        rc = gq_io_write_text(path, csv, NULL, &err);
         free(csv);
         if (rc) goto done;
     }
@@ -583,7 +551,7 @@ static void finish_run(const study_dir *d, int i, int status, const struct rusag
     gq_sfmt(text, sizeof text, "exit %d\nwall_s %.3f\nmaxrss_kb %ld\n", code, wall, ru ? ru->ru_maxrss : 0L);
     gq_error e;
     gq_error_clear(&e);
-    if (write_text(st, text, &e)) report_err(&e);
+    if (gq_io_write_text(st, text, NULL, &e)) report_err(&e);
     if (!quiet)
         fprintf(stderr, "gearqual: study %s: run %s %s (exit %d, %.2f s)\n", d->s->name, d->p->name[i],
                 code <= 1 ? "done" : "FAILED", code, wall);
@@ -879,7 +847,7 @@ static int cmd_slurm(int argc, char **argv)
     char sdir[P_MAX], spath[P_MAX];
     gq_sfmt(sdir, sizeof sdir, "%s/slurm", adir);
     gq_sfmt(spath, sizeof spath, "%s/array.sbatch", sdir);
-    if ((rc = mkdir_p(sdir, &err)) || (rc = write_text(spath, script, &err))) { study_dir_free(&d); return report_err(&err); }
+    if ((rc = mkdir_p(sdir, &err)) || (rc = gq_io_write_text(spath, script, NULL, &err))) { study_dir_free(&d); return report_err(&err); }
     /* sbatch --parsable prints the job id */
     int pfd[2];
     if (pipe(pfd) != 0) { study_dir_free(&d); return 2; }

@@ -110,21 +110,6 @@ static const char *base_name(const char *path, char *buf, size_t n)
 }
 
 /* Read a whole small file; NULL on failure. */
-static char *slurp(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    if (fseek(f, 0, SEEK_END) != 0) { fclose(f); return NULL; }
-    long n = ftell(f);
-    if (n < 0 || n > (64L << 20)) { fclose(f); return NULL; }
-    rewind(f);
-    char *b = malloc((size_t)n + 1);
-    if (b && fread(b, 1, (size_t)n, f) != (size_t)n) { free(b); b = NULL; }
-    if (b) b[n] = 0;
-    fclose(f);
-    return b;
-}
-
 /* Text as an XML attribute value: markup and quotes escaped, control bytes dropped. */
 static void xml_attr(FILE *f, const char *s)
 {
@@ -155,7 +140,7 @@ static int write_summary(const char *out, int nc, const char *const *odirs, cons
     for (int i = 0; i < nc; i++) {
         char p[PATH_MAX + 32];
         snprintf(p, sizeof p, "%s/junit.xml", odirs[i]);
-        char *x = ran[i] ? slurp(p) : NULL; /* never a package an earlier run left */
+        char *x = ran[i] ? gq_io_read_text(p, NULL, NULL) : NULL; /* never a package an earlier run left */
         const char *a = x ? strstr(x, "<testsuite ") : NULL;
         const char *b = NULL;   /* the last suite's end: a case may have two (checks, requirements) */
         for (const char *q = a ? strstr(a, "</testsuite>") : NULL; q; q = strstr(q + 1, "</testsuite>")) b = q;

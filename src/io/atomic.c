@@ -4,6 +4,7 @@
 ** no reader (or a later `gearqual` run) ever sees a partial file.
 */
 #include <errno.h>
+#include <stdlib.h>
 #include <stdio.h>
 #include <string.h>
 #include <unistd.h>
@@ -48,4 +49,45 @@ int gq_io_commit_tmp(FILE *f, const char *tmp, const char *path, gq_error *err)
         return gq_error_set(err, GQ_EIO, path, 0, NULL, "cannot rename %s: %s", tmp, strerror(e2));
     }
     return GQ_OK;
+}
+
+int gq_io_write_text(const char *path, const char *text, const char *tail, gq_error *err)
+{
+    char tmp[1200];
+    FILE *f = gq_io_open_tmp(path, tmp, sizeof tmp, err);
+    if (!f) return err && err->code ? err->code : GQ_EIO;
+    if ((text && fputs(text, f) < 0) || (tail && fputs(tail, f) < 0)) {
+        gq_io_abort_tmp(f, tmp);
+        return gq_error_set(err, GQ_EIO, path, 0, NULL, "write error");
+    }
+    return gq_io_commit_tmp(f, tmp, path, err);
+}
+
+char *gq_io_read_text(const char *path, size_t *len, gq_error *err)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        gq_error_set(err, GQ_EIO, path, 0, NULL, "cannot open for reading: %s", strerror(errno));
+        return NULL;
+    }
+    size_t cap = 65536, n = 0;
+    char *s = malloc(cap);
+    while (s) {
+        n += fread(s + n, 1, cap - n - 1, f);
+        if (n + 1 < cap || cap >= GQ_IO_TEXT_MAX) break;
+        char *q = realloc(s, 2 * cap);
+        if (!q) { free(s); s = NULL; } else { s = q; cap *= 2; }
+    }
+    int bad = ferror(f), big = s && n + 1 >= cap && !feof(f);
+    fclose(f);
+    if (!s || bad || big) {
+        free(s);
+        if (!s) gq_error_set(err, GQ_ENOMEM, path, 0, NULL, "out of memory");
+        else if (bad) gq_error_set(err, GQ_EIO, path, 0, NULL, "read error");
+        else gq_error_set(err, GQ_EIO, path, 0, NULL, "larger than the %d MiB a text file may hold", GQ_IO_TEXT_MAX >> 20);
+        return NULL;
+    }
+    s[n] = 0;
+    if (len) *len = n;
+    return s;
 }

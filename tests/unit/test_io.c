@@ -502,6 +502,46 @@ START_TEST(test_results_json_roundtrip)
 }
 END_TEST
 
+/* Whole-text read and write-then-rename: round trip (with a tail, past the
+** first buffer), a missing file names itself, no .tmp is left behind. */
+START_TEST(test_read_write_text)
+{
+    char *dir = make_tmpdir();
+    char p[256], q[300];
+    snprintf(p, sizeof p, "%s/t.txt", dir);
+    gq_error err;
+    gq_error_clear(&err);
+    size_t big = 200000, n = 0;
+    char *s = malloc(big + 1);
+    ck_assert_ptr_nonnull(s);
+    for (size_t i = 0; i < big; i++) s[i] = (char)('a' + i % 26);
+    s[big] = 0;
+    ck_assert_int_eq(gq_io_write_text(p, s, "\n", &err), GQ_OK);
+    char *r = gq_io_read_text(p, &n, &err);
+    ck_assert_ptr_nonnull(r);
+    ck_assert_uint_eq(n, big + 1);
+    ck_assert_int_eq(memcmp(r, s, big), 0);
+    ck_assert_int_eq(r[big], '\n');
+    ck_assert_int_eq(r[big + 1], 0);
+    free(r);
+    snprintf(q, sizeof q, "%s.tmp", p);
+    ck_assert_int_ne(access(q, F_OK), 0);
+    ck_assert_int_eq(gq_io_write_text(p, NULL, NULL, &err), GQ_OK);
+    r = gq_io_read_text(p, &n, &err);
+    ck_assert_ptr_nonnull(r);
+    ck_assert_uint_eq(n, 0);
+    free(r);
+    snprintf(q, sizeof q, "%s/none", dir);
+    ck_assert_ptr_null(gq_io_read_text(q, NULL, &err));
+    ck_assert_int_eq(err.code, GQ_EIO);
+    ck_assert_str_eq(err.file, q);
+    snprintf(q, sizeof q, "%s/no/such/dir/x", dir);
+    ck_assert_int_eq(gq_io_write_text(q, "x", NULL, &err), GQ_EIO);
+    free(s);
+    rm_tree(dir);
+}
+END_TEST
+
 Suite *suite_io(void)
 {
     Suite *s = suite_create("io");
@@ -511,6 +551,7 @@ Suite *suite_io(void)
     tcase_add_test(tc, test_csv);
     tcase_add_test(tc, test_junit);
     tcase_add_test(tc, test_results_json_roundtrip);
+    tcase_add_test(tc, test_read_write_text);
     suite_add_tcase(s, tc);
     return s;
 }
