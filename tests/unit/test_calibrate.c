@@ -399,25 +399,71 @@ static gq_ini *read_ini(const char *path)
     return ini;
 }
 
+/* A case's calibration inputs: model.ini and expected.ini of dir, the
+** [calibration] spec and its targets, parsed (each step asserted). */
+typedef struct calib_fx {
+    gq_ini *ini, *xini;
+    gq_calib_spec *sp;
+    gq_expected *x;
+    gq_calib_target *t;
+    int nt;
+} calib_fx;
+
+static void fx_open(calib_fx *f, const char *dir)
+{
+    char p[512];
+    gq_error err;
+    gq_error_clear(&err);
+    memset(f, 0, sizeof *f);
+    snprintf(p, sizeof p, "%s/model.ini", dir);
+    f->ini = read_ini(p);
+    snprintf(p, sizeof p, "%s/expected.ini", dir);
+    f->xini = read_ini(p);
+    f->sp = malloc(sizeof *f->sp);
+    ck_assert_ptr_nonnull(f->sp);
+    ck_assert_int_eq(gq_calib_spec_parse(f->ini, f->sp, &err), GQ_OK);
+    ck_assert_int_eq(gq_expected_parse(f->xini, &f->x, &err), GQ_OK);
+    ck_assert_int_eq(gq_calib_targets_from_expected(f->x, f->sp, &f->t, &f->nt, &err), GQ_OK);
+}
+
+static void fx_close(calib_fx *f)
+{
+    free(f->t);
+    gq_expected_free(f->x);
+    free(f->sp);
+    gq_ini_free(f->xini);
+    gq_ini_free(f->ini);
+}
+
+/* A small staged search: restarts, screen_iter, refine, hops, hop_batch, hop_iter, max_iter. */
+static void small_search(gq_calib_spec *sp, int restarts, int screen, int refine, int hops, int batch, int hop_iter,
+                         int max_iter)
+{
+    sp->restarts = restarts;
+    sp->screen_iter = screen;
+    sp->refine = refine;
+    sp->hops = hops;
+    sp->hop_batch = batch;
+    sp->hop_iter = hop_iter;
+    sp->max_iter = max_iter;
+}
+
 /* tests/data/calib: the model at its true values reproduces its
 ** expected.ini; calibration from priors 17-25 % off recovers the truth. */
 START_TEST(case_recovers_true_parameters)
 {
     const char *dir = "tests/data/calib";
-    gq_ini *ini = read_ini("tests/data/calib/model.ini");
-    gq_ini *xini = read_ini("tests/data/calib/expected.ini");
+    calib_fx fx;
+    fx_open(&fx, dir);
+    gq_ini *ini = fx.ini;
+    gq_calib_spec *sp = fx.sp;
+    gq_calib_target *t = fx.t;
+    int nt = fx.nt;
     gq_error err;
     gq_error_clear(&err);
-    gq_calib_spec *sp = malloc(sizeof *sp);
-    ck_assert_int_eq(gq_calib_spec_parse(ini, sp, &err), GQ_OK);
     ck_assert_int_eq(sp->n, 5);
     ck_assert_int_eq(sp->p[1].nkeys, 2);
     ck_assert_int_eq(sp->p[4].element[0], 2);
-    gq_expected *x = NULL;
-    ck_assert_int_eq(gq_expected_parse(xini, &x, &err), GQ_OK);
-    gq_calib_target *t = NULL;
-    int nt = 0;
-    ck_assert_int_eq(gq_calib_targets_from_expected(x, sp, &t, &nt, &err), GQ_OK);
     ck_assert_int_eq(nt, 18);
 
     /* the true model still gives the stored spectrum */
@@ -453,11 +499,7 @@ START_TEST(case_recovers_true_parameters)
     free(K);
     gq_model_free(m);
     gq_case_free(c);
-    free(t);
-    gq_expected_free(x);
-    free(sp);
-    gq_ini_free(xini);
-    gq_ini_free(ini);
+    fx_close(&fx);
 }
 END_TEST
 
@@ -682,21 +724,18 @@ END_TEST
 START_TEST(flagship_calibrated_state)
 {
     const char *dir = "reference/xiao2018";
-    gq_ini *ini = read_ini("reference/xiao2018/model.ini");
-    gq_ini *xini = read_ini("reference/xiao2018/expected.ini");
+    calib_fx fx;
+    fx_open(&fx, dir);
+    gq_ini *ini = fx.ini;
+    gq_calib_spec *sp = fx.sp;
+    gq_calib_target *t = fx.t;
+    int nt = fx.nt;
     gq_error err;
     gq_error_clear(&err);
-    gq_calib_spec *sp = malloc(sizeof *sp);
-    ck_assert_int_eq(gq_calib_spec_parse(ini, sp, &err), GQ_OK);
     ck_assert(sp->n >= 30);
     for (int i = 0; i < sp->n; i++)
         ck_assert_msg(sp->p[i].value >= sp->p[i].lower * (1 - 1e-9) && sp->p[i].value <= sp->p[i].upper * (1 + 1e-9),
                       "%s = %g outside [%g, %g]", sp->p[i].name, sp->p[i].value, sp->p[i].lower, sp->p[i].upper);
-    gq_expected *x = NULL;
-    ck_assert_int_eq(gq_expected_parse(xini, &x, &err), GQ_OK);
-    gq_calib_target *t = NULL;
-    int nt = 0;
-    ck_assert_int_eq(gq_calib_targets_from_expected(x, sp, &t, &nt, &err), GQ_OK);
     ck_assert_int_eq(nt, 36);
     gq_case *c = NULL;
     ck_assert_int_eq(gq_case_parse(ini, dir, &c, &err), GQ_OK);
@@ -721,11 +760,7 @@ START_TEST(flagship_calibrated_state)
     free(K);
     gq_model_free(m);
     gq_case_free(c);
-    free(t);
-    gq_expected_free(x);
-    free(sp);
-    gq_ini_free(xini);
-    gq_ini_free(ini);
+    fx_close(&fx);
 }
 END_TEST
 
@@ -790,24 +825,15 @@ static int stop_cb(void *ctx, const gq_calib_progress *pr)
 START_TEST(search_deterministic_and_stoppable)
 {
     const char *dir = "tests/data/calib";
-    gq_ini *ini = read_ini("tests/data/calib/model.ini");
-    gq_ini *xini = read_ini("tests/data/calib/expected.ini");
+    calib_fx fx;
+    fx_open(&fx, dir);
+    gq_ini *ini = fx.ini;
+    gq_calib_spec *sp = fx.sp;
+    gq_calib_target *t = fx.t;
+    int nt = fx.nt;
     gq_error err;
     gq_error_clear(&err);
-    gq_calib_spec *sp = malloc(sizeof *sp);
-    ck_assert_int_eq(gq_calib_spec_parse(ini, sp, &err), GQ_OK);
-    gq_expected *x = NULL;
-    ck_assert_int_eq(gq_expected_parse(xini, &x, &err), GQ_OK);
-    gq_calib_target *t = NULL;
-    int nt = 0;
-    ck_assert_int_eq(gq_calib_targets_from_expected(x, sp, &t, &nt, &err), GQ_OK);
-    sp->restarts = 3;
-    sp->screen_iter = 3;
-    sp->refine = 2;
-    sp->hops = 2;
-    sp->hop_batch = 2;
-    sp->hop_iter = 5;
-    sp->max_iter = 30;
+    small_search(sp, 3, 3, 2, 2, 2, 5, 30);
     gq_calib_result *r1 = NULL, *r2 = NULL, *r3 = NULL;
     stop_ctx s1 = { 0, 0, "" }, s3 = { 0, 1, "" };
     omp_set_num_threads(1);
@@ -829,11 +855,7 @@ START_TEST(search_deterministic_and_stoppable)
     gq_calib_result_free(r1);
     gq_calib_result_free(r2);
     gq_calib_result_free(r3);
-    free(t);
-    gq_expected_free(x);
-    free(sp);
-    gq_ini_free(xini);
-    gq_ini_free(ini);
+    fx_close(&fx);
 }
 END_TEST
 
@@ -844,26 +866,17 @@ END_TEST
 START_TEST(search_chains_blocks_deterministic)
 {
     const char *dir = "tests/data/calib";
-    gq_ini *ini = read_ini("tests/data/calib/model.ini");
-    gq_ini *xini = read_ini("tests/data/calib/expected.ini");
+    calib_fx fx;
+    fx_open(&fx, dir);
+    gq_ini *ini = fx.ini;
+    gq_calib_spec *sp = fx.sp;
+    gq_calib_target *t = fx.t;
+    int nt = fx.nt;
     gq_error err;
     gq_error_clear(&err);
-    gq_calib_spec *sp = malloc(sizeof *sp);
-    ck_assert_int_eq(gq_calib_spec_parse(ini, sp, &err), GQ_OK);
     ck_assert_int_eq(sp->hop_blocks, 0);
     ck_assert_int_eq(sp->hop_chains, 0);
-    gq_expected *x = NULL;
-    ck_assert_int_eq(gq_expected_parse(xini, &x, &err), GQ_OK);
-    gq_calib_target *t = NULL;
-    int nt = 0;
-    ck_assert_int_eq(gq_calib_targets_from_expected(x, sp, &t, &nt, &err), GQ_OK);
-    sp->restarts = 5;
-    sp->screen_iter = 3;
-    sp->refine = 3;
-    sp->hops = 3;
-    sp->hop_batch = 3;
-    sp->hop_iter = 8;
-    sp->max_iter = 40;
+    small_search(sp, 5, 3, 3, 3, 3, 8, 40);
     sp->hop_blocks = 1;
     sp->hop_chains = 1;
     gq_calib_result *r1 = NULL, *r2 = NULL;
@@ -890,11 +903,7 @@ START_TEST(search_chains_blocks_deterministic)
     ck_assert_int_eq(gq_calib_spec_parse(bad, sp, &err), GQ_EINPUT);
     ck_assert_str_eq(err.key, "calibration.hop_blocks");
     gq_ini_free(bad);
-    free(t);
-    gq_expected_free(x);
-    free(sp);
-    gq_ini_free(xini);
-    gq_ini_free(ini);
+    fx_close(&fx);
 }
 END_TEST
 
