@@ -423,12 +423,15 @@ done:
 ** diagonal in the lumped models, so B's stiffness half keeps K's sparsity
 ** (the two stages are blocks; in the flagship 376 of 1296 entries are
 ** non-zero), while the damping half is dense (modal damping). B is cut into
-** row blocks of 4 or 8 rows; each block keeps only the columns whose
-** chunk is not all zero, values packed (ark_op). Skipping exact zeros
-** changes no term; the sum per row runs over four interleaved chains (the
-** loop is then bound by loads, not by the latency of one accumulator), so
-** it differs from dgemv's order only by round-off. A dense matrix is a valid
-** input (every chunk kept). ark_rhs_dense is the reference of the unit test.
+** row blocks of 4 or 8 rows; each block keeps only the columns whose chunk
+** is not all zero, values packed (ark_op). With 8-row blocks (AVX-512) a
+** damping half that is at least 3/4 non-zero is kept apart as dense tiles of
+** ARK_TR rows instead, which need no column index and load each rate once
+** per 12 rows. Skipping exact zeros changes no term; the sum per row runs
+** over interleaved chains (the loop is then bound by loads, not by the
+** latency of one accumulator), so it differs from dgemv's order only by
+** round-off. Any matrix is a valid input. ark_rhs_dense is the reference of
+** the unit test.
 */
 
 typedef struct {
@@ -437,7 +440,12 @@ typedef struct {
     int *cstart;   /* nblk + 1: block b's chunks are cstart[b] .. cstart[b+1]-1 */
     int *col;      /* column of y of each chunk */
     double *val;   /* rb values per chunk (rows past n are 0) */
+    int ntile;     /* > 0: the rate columns h .. nc-1 are not in the chunks but dense, in tiles of ARK_TR rows */
+    int h, nc;
+    double *D;     /* ntile x (nc - h) x ARK_TR, rows past n 0 */
 } ark_op;
+
+#define ARK_TR 12 /* rows of a dense tile */
 
 typedef struct {
     const gq_sweep_profile *p;
@@ -454,9 +462,10 @@ typedef struct {
 } ark_user;
 
 /* Rows per block: 8 (one AVX-512 vector) where the CPU has AVX-512, else 4
-** (one AVX2 vector). Measured on the flagship's 36 x 72 operator: 8 rows
-** with AVX-512 about 0.17 us a product, 4 rows 0.19 us with either AVX2 or
-** AVX-512, 8 rows with AVX2 0.37 us (dgemv 0.22 us). The two heights group
+** (one AVX2 vector). Measured on the flagship's 36 x 72 operator (one
+** core of the 2-core CI-like machine): 8 rows with AVX-512 about 0.17 us a
+** product and 0.13 us with the damping half as 12-row tiles, 4 rows 0.19 us
+** with either AVX2 or AVX-512, 8 rows with AVX2 0.37 us (dgemv 0.22 us). The two heights group
 ** the terms of a row differently: results differ by round-off between such
 ** machines (as OpenBLAS's CPU-specific kernels already make them). */
 static int ark_rows_per_block(void)
@@ -474,11 +483,13 @@ static void ark_op_free(ark_op *op)
     free(op->cstart);
     free(op->col);
     free(op->val);
+    free(op->D);
     memset(op, 0, sizeof *op);
 }
 
 /* Pack the n x nc column-major A (leading dimension n) into op with rb rows
-** per block. GQ_ENOMEM. */
+** per block; for rb = 8 a dense second half of the columns (>= 3/4 non-zero)
+** goes to tiles instead. GQ_ENOMEM. */
 static int ark_op_build(int n, int nc, const double *A, int rb, ark_op *op)
 {
     memset(op, 0, sizeof *op);
@@ -492,11 +503,27 @@ static int ark_op_build(int n, int nc, const double *A, int rb, ark_op *op)
         ark_op_free(op);
         return GQ_ENOMEM;
     }
-    int k = 0;
+    int k = 0, h = nc / 2, nzr = 0;
+    for (size_t e = (size_t)h * n; e < (size_t)nc * n; e++) nzr += A[e] != 0.0;
+    if (rb == 8 && 4 * (size_t)nzr >= 3 * (size_t)(nc - h) * n) { /* dense rate half */
+        op->ntile = (n + ARK_TR - 1) / ARK_TR;
+        op->h = h;
+        op->nc = nc;
+        op->D = calloc((size_t)op->ntile * (size_t)(nc - h) * ARK_TR, sizeof *op->D);
+        if (!op->D) {
+            ark_op_free(op);
+            return GQ_ENOMEM;
+        }
+        for (int t = 0; t < op->ntile; t++)
+            for (int j = h; j < nc; j++)
+                for (int i = 0; i < ARK_TR && t * ARK_TR + i < n; i++)
+                    op->D[((size_t)t * (nc - h) + (j - h)) * ARK_TR + i] = A[t * ARK_TR + i + (size_t)j * n];
+    }
+    int jend = op->ntile > 0 ? h : nc;
     for (int b = 0; b < op->nblk; b++) {
         op->cstart[b] = k;
         int r0 = b * rb, r1 = r0 + rb < n ? r0 + rb : n;
-        for (int j = 0; j < nc; j++) {
+        for (int j = 0; j < jend; j++) {
             int nz = 0;
             for (int i = r0; i < r1; i++) nz |= A[i + (size_t)j * n] != 0.0;
             if (!nz) continue;
@@ -549,12 +576,45 @@ static int ark_op_build(int n, int nc, const double *A, int rb, ark_op *op)
 ARK_OP_APPLY(ark_op_apply4, 4)
 ARK_OP_APPLY(ark_op_apply8, 8)
 
+/* out += the dense rate tiles times y[h .. nc-1] */
+GQ_HOT static void ark_op_tiles(const ark_op *op, int n, const double *restrict y, double *restrict out)
+{
+    const int m = op->nc - op->h;
+    const double *restrict yv = y + op->h;
+    for (int t = 0; t < op->ntile; t++) {
+        double c0[ARK_TR] = { 0 }, c1[ARK_TR] = { 0 };
+        const double *restrict d = op->D + (size_t)t * m * ARK_TR;
+        int j = 0;
+        for (; j + 1 < m; j += 2, d += 2 * ARK_TR) {
+            const double y0 = yv[j], y1 = yv[j + 1];
+#pragma omp simd
+            for (int i = 0; i < ARK_TR; i++) {
+                c0[i] += d[i] * y0;
+                c1[i] += d[ARK_TR + i] * y1;
+            }
+        }
+        for (; j < m; j++, d += ARK_TR) {
+            const double y0 = yv[j];
+#pragma omp simd
+            for (int i = 0; i < ARK_TR; i++) c0[i] += d[i] * y0;
+        }
+        const int r0 = t * ARK_TR;
+        if (r0 + ARK_TR <= n) {
+#pragma omp simd
+            for (int i = 0; i < ARK_TR; i++) out[r0 + i] += c0[i] + c1[i];
+        } else {
+            for (int i = 0; r0 + i < n; i++) out[r0 + i] += c0[i] + c1[i];
+        }
+    }
+}
+
 static void ark_op_apply(const ark_op *op, int n, const double *y, const double *r, double a, double *out)
 {
     if (op->rb == 8)
         ark_op_apply8(op, n, y, r, a, out);
     else
         ark_op_apply4(op, n, y, r, a, out);
+    if (op->ntile > 0) ark_op_tiles(op, n, y, out);
 }
 
 static void r_running(const gq_sweep_sys *sys, double t, double *r)

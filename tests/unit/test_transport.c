@@ -854,7 +854,9 @@ static double rel_maxdiff(const double *a, const double *b, int n)
 ** per block, and the solver's own choice) against the dense reference
 ** -M^-1 [K C] y - r a (dgemv) at random states: equal to round-off, the
 ** rates half equal to v exactly. Systems: a 5-DOF chain with a full mass
-** matrix (n not a multiple of 4: a partial block; M not diagonal: B dense),
+** matrix (n not a multiple of 4: a partial block; M not diagonal: B dense,
+** so with 8-row blocks its damping half goes to a partial dense tile), the
+** same lumped with stiffness-proportional damping (a sparse damping half),
 ** and Lin & Parker N = 3 (18 DOF, sparse K) at rest and as the running
 ** model (the mesh terms one by one, rotating r) with the carrier turning
 ** at 200 rad/s, at a time where r differs from its value at t = 0. A wrong column, block or chunk gives
@@ -889,6 +891,18 @@ START_TEST(test_sweep_arkode_rhs_packed)
     for (int k = 0; k < 3; k++) {
         ck_assert_int_eq(gq_sweep_arkode_rhs(&p, &chain, 0, 0.37, y, f1, rbs[k], &err), GQ_OK);
         ck_assert_mem_eq(f1, y + N5, N5 * sizeof *f1);
+        ck_assert_double_lt(rel_maxdiff(f1 + N5, f0 + N5, N5), 1e-13);
+    }
+    /* lumped (diagonal) mass and stiffness-proportional damping C = 1e-4 K:
+    ** a sparse damping half (13 of 25 entries, no dense tiles) */
+    double Cs[N5 * N5], Md[N5 * N5] = { 0 };
+    for (int e = 0; e < N5 * N5; e++) Cs[e] = 1e-4 * K[e];
+    for (int i = 0; i < N5; i++) Md[i + i * N5] = M[i + i * N5];
+    chain.M = Md;
+    chain.C = Cs;
+    ck_assert_int_eq(gq_sweep_arkode_rhs(&p, &chain, 0, 0.37, y, f0, 0, &err), GQ_OK);
+    for (int k = 0; k < 3; k++) {
+        ck_assert_int_eq(gq_sweep_arkode_rhs(&p, &chain, 0, 0.37, y, f1, rbs[k], &err), GQ_OK);
         ck_assert_double_lt(rel_maxdiff(f1 + N5, f0 + N5, N5), 1e-13);
     }
     /* Lin & Parker N = 3, at rest and running */
