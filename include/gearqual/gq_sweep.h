@@ -108,7 +108,9 @@ void gq_sweep_out_free(gq_sweep_out *o);
 ** starts (the restart points of gq_sweep_run_windows). GQ_ENOMEM. */
 int gq_sweep_out_keep_blocks(gq_sweep_out *o, int nblocks, gq_error *err);
 
-/* Fast path: the whole sweep through gq_lti (state reset to rest at t = 0). */
+/* Fast path: the whole sweep through gq_lti (state reset to rest at t = 0).
+** o has the outputs of s: every coordinate, or the s->nsel of gq_lti_select
+** (o's coordinate i is then idx[i]; block states need every coordinate). */
 int gq_sweep_run_lti(const gq_sweep_profile *p, const gq_sweep_grid *g, gq_lti *s,
                      gq_sweep_out *o, gq_error *err);
 

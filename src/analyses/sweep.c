@@ -597,11 +597,22 @@ static int publish_claims_u_num(const gq_model *m, const sweep_cfg *cfg, const g
     gq_sweep_out *o2 = NULL;
     double r1, l1, r2, l2, ra = NAN, la = NAN, rl = NAN, ll = NAN;
     if ((rc = claims_of(m, cfg->dir, ol->peak_m, &r1, &l1, err))) return rc;
-    if ((rc = gq_sweep_grid_build(&cfg->prof, 2.0 * cfg->spc, &g2, err))) return rc;
-    o2 = gq_sweep_out_alloc(n, cfg->bins, cfg->prof.t_end_s, err);
+    /* the claims read the lateral coordinates only (central x/y, planets' xi/eta): the
+    ** halved grid's run forms those alone (the same peaks, a third fewer mode products) */
+    int *idx = malloc((size_t)n * sizeof *idx), nsel = 0;
+    double *pk2 = calloc((size_t)n, sizeof *pk2);
+    if (!idx || !pk2) { rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); goto done; }
+    for (int q = 0; q < n; q++)
+        if (m->coord_dir[q] != 2) idx[nsel++] = q;
+    if ((rc = gq_sweep_grid_build(&cfg->prof, 2.0 * cfg->spc, &g2, err))) goto done;
+    o2 = gq_sweep_out_alloc(nsel, cfg->bins, cfg->prof.t_end_s, err);
     if (!o2) { rc = err ? err->code : GQ_ENOMEM; goto done; }
-    if ((rc = gq_sweep_run_lti(&cfg->prof, g2, lti, o2, err))) goto done;
-    if ((rc = claims_of(m, cfg->dir, o2->peak_m, &r2, &l2, err))) goto done;
+    if ((rc = gq_lti_select(lti, nsel, idx, err))) goto done;
+    rc = gq_sweep_run_lti(&cfg->prof, g2, lti, o2, err);
+    int rs = gq_lti_select(lti, 0, NULL, err); /* every coordinate again */
+    if (rc || (rc = rs)) goto done;
+    for (int k = 0; k < nsel; k++) pk2[idx[k]] = o2->peak_m[k];
+    if ((rc = claims_of(m, cfg->dir, pk2, &r2, &l2, err))) goto done;
     if (oa && oref) {
         if ((rc = claims_of(m, cfg->dir, oa->peak_m, &ra, &la, err))) goto done;
         if ((rc = claims_of(m, cfg->dir, oref->peak_m, &rl, &ll, err))) goto done;
@@ -616,6 +627,8 @@ static int publish_claims_u_num(const gq_model *m, const sweep_cfg *cfg, const g
             goto done;
     }
 done:
+    free(idx);
+    free(pk2);
     gq_sweep_out_free(o2);
     gq_sweep_grid_free(g2);
     return rc;

@@ -312,6 +312,7 @@ int gq_lti_select(gq_lti *s, int nsel, const int *idx, gq_error *err)
     return GQ_OK;
 }
 
+GQ_VECTOR_CLONES
 int gq_lti_run(gq_lti *s, int nsteps, const double *a, const double *da, double *X,
                double *V, gq_error *err)
 {

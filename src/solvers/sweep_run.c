@@ -299,6 +299,7 @@ static int hermite_extremum(double x0, double v0, double x1, double v1, double h
 **   3. bin min/max, peak and its time from the sample (vectorised).
 ** The order of the updates is that of the plain loop (extremum, then the
 ** sample), so the result is the same as refining every sign change. */
+GQ_VECTOR_CLONES
 static void reduce(gq_sweep_out *o, const double *X, const double *V, int ns, double t0,
                    double h, double t_last)
 {
@@ -314,7 +315,7 @@ static void reduce(gq_sweep_out *o, const double *X, const double *V, int ns, do
     double *restrict xl = o->xl, *restrict vl = o->vl, *restrict pk = o->peak_m,
            *restrict pt = o->peak_t_s;
     enum { MAXC = 256 };
-    double cand[MAXC];
+    int cand[MAXC];
     for (int k = 0; k < ns; k++) {
         double t = k == ns - 1 ? t_last : t0 + (k + 1) * h, hh = t - o->tl;
         const double *restrict x = X + (size_t)k * n, *restrict v = V + (size_t)k * n;
@@ -323,18 +324,19 @@ static void reduce(gq_sweep_out *o, const double *X, const double *V, int ns, do
         const double c427 = 4.0 / 27.0 * hh * (1.0 + 1e-12);
         for (int i0 = 0; i0 < n; i0 += MAXC) {
             int i1 = i0 + MAXC < n ? i0 + MAXC : n;
-            double any = 0.0;
-            for (int i = i0; i < i1; i++) { /* pass 1 */
+            int any = 0;
+#pragma omp simd reduction(| : any)
+            for (int i = i0; i < i1; i++) { /* pass 1, branch-free */
                 double a0 = fabs(xl[i]), a1 = fabs(x[i]), ax = a0 > a1 ? a0 : a1;
                 double ub = ax * (1.0 + 1e-12) + c427 * (fabs(vl[i]) + fabs(v[i]));
-                double c = (vl[i] * v[i] < 0.0 && (ub > mx[i] || -ub < mn[i])) ? 1.0 : 0.0;
+                int c = (vl[i] * v[i] < 0.0) & ((ub > mx[i]) | (-ub < mn[i]));
                 cand[i - i0] = c;
-                any = c > any ? c : any;
+                any |= c;
             }
-            if (any == 0.0) continue;
+            if (!any) continue;
             for (int i = i0; i < i1; i++) { /* pass 2 */
                 double sx, xe;
-                if (cand[i - i0] != 0.0 && hermite_extremum(xl[i], vl[i], x[i], v[i], hh, &sx, &xe))
+                if (cand[i - i0] && hermite_extremum(xl[i], vl[i], x[i], v[i], hh, &sx, &xe))
                     note(o, i, o->tl + sx * hh, xe);
             }
         }
@@ -382,8 +384,8 @@ static int lti_chunk(const gq_sweep_profile *p, const gq_sweep_block *b, int k0,
 int gq_sweep_run_lti(const gq_sweep_profile *p, const gq_sweep_grid *g, gq_lti *s,
                      gq_sweep_out *o, gq_error *err)
 {
-    int n = s->n, rc = GQ_OK;
-    if (o->n != n || s->nsel != n || (o->blk_x && o->nblk != g->nblocks))
+    int n = s->nsel, rc = GQ_OK; /* the outputs: every coordinate or the selection (gq_lti_select) */
+    if (o->n != n || (o->blk_x && (o->nblk != g->nblocks || n != s->n)))
         return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "sweep: output size mismatch");
     double *a = malloc((SW_CHUNK + 1) * sizeof *a), *da = malloc((SW_CHUNK + 1) * sizeof *da);
     double *X = malloc((size_t)n * SW_CHUNK * sizeof *X), *V = malloc((size_t)n * SW_CHUNK * sizeof *V);

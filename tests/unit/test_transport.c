@@ -534,6 +534,114 @@ START_TEST(test_sweep_lti_vs_arkode)
 }
 END_TEST
 
+/* The plain reduction the sweep's reduce() must equal: every sample, and the
+** extremum of the cubic Hermite interpolant wherever v changes sign (the one
+** root in (0, 1) of its derivative), into per-bin min/max and the peak. */
+static void plain_note(int n, int nbins, double t_end, double *mn, double *mx, double *pk, double *pt, int i,
+                       double t, double x)
+{
+    int b = (int)(t / t_end * nbins);
+    b = b < 0 ? 0 : b >= nbins ? nbins - 1 : b;
+    if (x < mn[i + b * n]) mn[i + b * n] = x;
+    if (x > mx[i + b * n]) mx[i + b * n] = x;
+    if (fabs(x) > pk[i]) { pk[i] = fabs(x); pt[i] = t; }
+}
+
+START_TEST(test_sweep_reduction_plain)
+{
+    /* The 3-DOF chain through its resonances: gq_sweep_run_lti's pruned,
+    ** vectorised reduction gives the peaks, peak times and bins of the plain
+    ** loop above on the same LTI samples; an output selection
+    ** (gq_lti_select) gives the same peaks for the coordinates it keeps. */
+    enum { N = 3, NB = 40 };
+    double M[9], K[9], r[N] = { 1, 1, 1 };
+    chain3(M, K);
+    gq_sweep_profile p;
+    short_profile(&p, GQ_SWEEP_ACCEL, GQ_G0, 10.0, 320.0);
+    gq_error err;
+    ck_assert_int_eq(gq_sweep_profile_init(&p, &err), GQ_OK);
+    gq_damping d = modal_damping(0.02);
+    gq_sweep_grid *g = NULL;
+    ck_assert_int_eq(gq_sweep_grid_build(&p, 16.0, &g, &err), GQ_OK);
+    gq_lti *s = gq_lti_alloc(N, M, K, &d, r, &err);
+    ck_assert_ptr_nonnull(s);
+    gq_sweep_out *o = gq_sweep_out_alloc(N, NB, p.t_end_s, &err);
+    ck_assert_int_eq(gq_sweep_run_lti(&p, g, s, o, &err), GQ_OK);
+    /* the plain loop */
+    double mn[N * NB], mx[N * NB], pk[N] = { 0 }, pt[N] = { 0 }, xl[N] = { 0 }, vl[N] = { 0 }, tl = 0.0;
+    for (int e = 0; e < N * NB; e++) { mn[e] = HUGE_VAL; mx[e] = -HUGE_VAL; }
+    for (int i = 0; i < N; i++) plain_note(N, NB, p.t_end_s, mn, mx, pk, pt, i, 0.0, 0.0);
+    ck_assert_int_eq(gq_lti_reset(s, NULL, NULL, &err), GQ_OK);
+    long nref = 0, nrefined = 0;
+    for (int ib = 0; ib < g->nblocks; ib++) {
+        const gq_sweep_block *b = &g->b[ib];
+        int ns = b->nsteps;
+        double *a = malloc((size_t)(ns + 1) * sizeof *a), *da = malloc((size_t)(ns + 1) * sizeof *da);
+        double *X = malloc((size_t)N * ns * sizeof *X), *V = malloc((size_t)N * ns * sizeof *V);
+        for (int k = 0; k <= ns; k++)
+            a[k] = gq_sweep_accel_seg(&p, b->seg, k == ns ? b->t1_s : b->t0_s + k * b->h_s, &da[k]);
+        ck_assert_int_eq(gq_lti_set_step(s, b->h_s, &err), GQ_OK);
+        ck_assert_int_eq(gq_lti_run(s, ns, a, da, X, V, &err), GQ_OK);
+        for (int k = 0; k < ns; k++) {
+            double t = k == ns - 1 ? b->t1_s : b->t0_s + (k + 1) * b->h_s, h = t - tl;
+            for (int i = 0; i < N; i++) {
+                double x0 = xl[i], v0 = vl[i], x1 = X[k * N + i], v1 = V[k * N + i];
+                if (v0 * v1 < 0.0) { /* p'(s) = 0: A s^2 + B s + C, one root in (0, 1) */
+                    double A = 6 * x0 + 3 * h * v0 - 6 * x1 + 3 * h * v1, B = -6 * x0 - 4 * h * v0 + 6 * x1 - 2 * h * v1,
+                           C = h * v0, sr = -1.0;
+                    if (fabs(A) < 1e-14 * (fabs(B) + fabs(C))) sr = -C / B;
+                    else {
+                        double dsc = sqrt(fmax(B * B - 4 * A * C, 0.0));
+                        double r1 = (-B + dsc) / (2 * A), r2 = (-B - dsc) / (2 * A);
+                        sr = (r1 > 0 && r1 < 1) ? r1 : r2;
+                    }
+                    if (sr > 0.0 && sr < 1.0) {
+                        double s2 = sr * sr, s3 = s2 * sr;
+                        double xe = (2 * s3 - 3 * s2 + 1) * x0 + (s3 - 2 * s2 + sr) * h * v0 + (-2 * s3 + 3 * s2) * x1 +
+                                    (s3 - s2) * h * v1;
+                        plain_note(N, NB, p.t_end_s, mn, mx, pk, pt, i, tl + sr * h, xe);
+                        nrefined++;
+                    }
+                }
+                plain_note(N, NB, p.t_end_s, mn, mx, pk, pt, i, t, x1);
+                xl[i] = x1;
+                vl[i] = v1;
+            }
+            tl = t;
+            nref++;
+        }
+        free(a); free(da); free(X); free(V);
+    }
+    ck_assert_int_eq(o->nsamples, nref);
+    ck_assert_int_gt(nrefined, 100); /* the sweep refines many sign changes */
+    for (int i = 0; i < N; i++) {
+        ck_assert_double_gt(pk[i], 0.0);
+        ck_assert_double_le(fabs(o->peak_m[i] - pk[i]), 1e-12 * pk[i]);
+        ck_assert_double_le(fabs(o->peak_t_s[i] - pt[i]), 1e-9 * p.t_end_s);
+        for (int bb = 0; bb < NB; bb++) {
+            ck_assert_double_le(fabs(o->bin_min[i + bb * N] - mn[i + bb * N]), 1e-12 * pk[i]);
+            ck_assert_double_le(fabs(o->bin_max[i + bb * N] - mx[i + bb * N]), 1e-12 * pk[i]);
+        }
+    }
+    /* selection: coordinates 2 and 0 */
+    int idx[2] = { 2, 0 };
+    gq_sweep_out *os = gq_sweep_out_alloc(2, NB, p.t_end_s, &err);
+    ck_assert_int_eq(gq_lti_select(s, 2, idx, &err), GQ_OK);
+    ck_assert_int_eq(gq_sweep_run_lti(&p, g, s, os, &err), GQ_OK);
+    for (int k = 0; k < 2; k++) {
+        ck_assert_double_le(fabs(os->peak_m[k] - o->peak_m[idx[k]]), 1e-13 * o->peak_m[idx[k]]);
+        ck_assert_double_eq(os->peak_t_s[k], o->peak_t_s[idx[k]]);
+    }
+    /* a selection cannot keep block states (they are whole states) */
+    ck_assert_int_eq(gq_sweep_out_keep_blocks(os, g->nblocks, &err), GQ_OK);
+    ck_assert_int_eq(gq_sweep_run_lti(&p, g, s, os, &err), GQ_EINTERNAL);
+    gq_sweep_out_free(os);
+    gq_sweep_out_free(o);
+    gq_lti_free(s);
+    gq_sweep_grid_free(g);
+}
+END_TEST
+
 START_TEST(test_sweep_windows)
 {
     /* The windowed cross-check on the 3-DOF chain: both solvers restart from
@@ -923,6 +1031,7 @@ Suite *suite_transport(void)
     tcase_add_test(tc, test_sweep_sdof_quasistatic);
     tcase_add_test(tc, test_sweep_lti_vs_arkode);
     tcase_add_test(tc, test_sweep_windows);
+    tcase_add_test(tc, test_sweep_reduction_plain);
     suite_add_tcase(s, tc);
     tc = tcase_create("model");
     tcase_set_timeout(tc, 60);
