@@ -98,22 +98,37 @@ int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedi
         gq_sweep_profile p = st.prof;
         p.phase = pass == 0 ? case_phase : 1 - case_phase;
         if ((rc = gq_sweep_profile_init(&p, &err))) goto fail;
-        double t0 = gq_wall_s(), c0 = cpu_s();
-        if ((rc = gq_sweep_grid_build(&p, st.spc, &g, &err))) goto fail;
-        lti = gq_lti_alloc(n, m->M, K, &c->damping, r, &err);
-        ol = lti ? gq_sweep_out_alloc(n, st.bins, p.t_end_s, &err) : NULL;
-        if (!ol || (pass == 0 && (rc = gq_sweep_out_keep_blocks(ol, g->nblocks, &err))) ||
-            (rc = gq_sweep_run_lti(&p, g, lti, ol, &err)))
-            goto fail;
-        double wall = gq_wall_s() - t0, cpu = cpu_s() - c0;
+        /* the fastest of 3 runs (grid, modes and the run, every coordinate): a
+        ** shared core only ever adds time */
+        double wall = HUGE_VAL, cpu = HUGE_VAL;
+        for (int rep = 0; rep < 3; rep++) {
+            gq_sweep_grid_free(g);
+            gq_lti_free(lti);
+            gq_sweep_out_free(ol);
+            g = NULL;
+            ol = NULL;
+            double t0 = gq_wall_s(), c0 = cpu_s();
+            if ((rc = gq_sweep_grid_build(&p, st.spc, &g, &err))) goto fail;
+            lti = gq_lti_alloc(n, m->M, K, &c->damping, r, &err);
+            ol = lti ? gq_sweep_out_alloc(n, st.bins, p.t_end_s, &err) : NULL;
+            if (!ol || (pass == 0 && (rc = gq_sweep_out_keep_blocks(ol, g->nblocks, &err))) ||
+                (rc = gq_sweep_run_lti(&p, g, lti, ol, &err)))
+                goto fail;
+            double w = gq_wall_s() - t0, cc = cpu_s() - c0;
+            wall = w < wall ? w : wall;
+            cpu = cc < cpu ? cc : cpu;
+        }
         if (pass == 0) {
             lti_wall = wall;
             lti_cpu = cpu;
-            char v[64];
-            snprintf(v, sizeof v, "%.0fx real time by cpu", p.t_end_s / cpu);
-            gq_bench_target("sweep, LTI fast path", v, ">= 1300x real time", p.t_end_s / cpu >= 1300.0);
         }
-        fprintf(out, "  sweep lti    %-11s %7.2f s simulated  wall %8.4f s (cpu %8.4f s)  %6.0fx real time by wall, "
+        {
+            char v[64], what[64];
+            snprintf(v, sizeof v, "%.0fx real time by cpu", p.t_end_s / cpu);
+            snprintf(what, sizeof what, "sweep, LTI, %s excitation", p.phase == GQ_SWEEP_PHASE_PAPER ? "eq. 22" : "exp.");
+            gq_bench_target(what, v, ">= 1300x real time (one core)", p.t_end_s / cpu >= 1300.0);
+        }
+        fprintf(out, "  sweep lti    %-11s %7.2f s simulated  wall %8.4f s (cpu %8.4f s, fastest of 3)  %6.0fx real time by wall, "
                      "%6.0fx by cpu  [target >= 1300x]  %ld steps (%d modes, %.0f samples/cycle, f_inst to %.1f Hz)\n",
                 phase_name(p.phase), p.t_end_s, wall, cpu, p.t_end_s / wall, p.t_end_s / cpu, ol->nsteps, n, st.spc,
                 gq_sweep_finst(&p, p.t_end_s));
@@ -122,8 +137,7 @@ int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedi
             gq_sweep_sys sys = { n, m->M, C, K, r, st.dir, 0, m, c, st.rtol, st.atol };
             oa = gq_sweep_out_alloc(n, st.bins, p.t_end_s, &err);
             if (!oa) goto fail;
-            t0 = gq_wall_s();
-            c0 = cpu_s();
+            double t0 = gq_wall_s(), c0 = cpu_s();
             if ((rc = gq_sweep_run_arkode(&p, g, &sys, oa, &err))) goto fail;
             wall = gq_wall_s() - t0;
             cpu = cpu_s() - c0;
