@@ -242,6 +242,13 @@ int gq_render_figures_ahead(const char *fig_dir, const gq_case *c, const gq_mode
 int gq_render_figures_cached(const char *fig_dir, const gq_case *c, const gq_model *m,
                              const gq_results *r, const gq_checks *k, const gq_figcache *fc,
                              gq_figures *out, gq_error *err);
+/* The same, with one more job: side(side_user) runs on one of the drawing
+** threads beside the figures (a job that writes other files of the package),
+** its status into *side_rc (set only when the drawing started: GQ_OK before). */
+int gq_render_figures_side(const char *fig_dir, const gq_case *c, const gq_model *m,
+                           const gq_results *r, const gq_checks *k, const gq_figcache *fc,
+                           int (*side)(void *), void *side_user, int *side_rc, gq_figures *out,
+                           gq_error *err);
 
 /* Free the list held by f (not f itself); accepts NULL. */
 void gq_figures_free_contents(gq_figures *f);

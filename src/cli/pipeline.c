@@ -203,6 +203,20 @@ static void figures_ahead(const char *fig_dir, const gq_case *c, const gq_model 
     free(view.v);
 }
 
+/* The data files (the CSV files of data/) as a job of the render stage. */
+typedef struct data_job {
+    char dir[4200];
+    const gq_results *res;
+    int rc;
+    gq_error err;
+} data_job;
+
+static int write_data_job(void *user)
+{
+    data_job *d = user;
+    return d->rc = gq_io_write_data_csv(d->dir, d->res, &d->err);
+}
+
 int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_error *err)
 {
     memset(sum, 0, sizeof *sum);
@@ -437,12 +451,18 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
 
     /* ---- render, data, report: all into the staging folder */
     t0 = gq_wall_s();
-    snprintf(path, sizeof path, "%s/data", staging);
-    if ((rc = gq_pub_mkdir_p(path, err))) goto done;
-    if ((rc = gq_io_write_data_csv(path, res, err))) goto done;
-    snprintf(path, sizeof path, "%s/figures", staging);
-    if ((rc = gq_pub_mkdir_p(path, err))) goto done;
-    if ((rc = gq_render_figures_cached(path, c, m, res, k, fcache, &figs, err))) goto done;
+    {
+        /* the data files are written beside the figures, by one of the drawing threads */
+        data_job dj = { "", res, GQ_OK, { 0 } };
+        int drc = GQ_OK;
+        gq_error_clear(&dj.err);
+        snprintf(dj.dir, sizeof dj.dir, "%s/data", staging);
+        if ((rc = gq_pub_mkdir_p(dj.dir, err))) goto done;
+        snprintf(path, sizeof path, "%s/figures", staging);
+        if ((rc = gq_pub_mkdir_p(path, err))) goto done;
+        if ((rc = gq_render_figures_side(path, c, m, res, k, fcache, write_data_job, &dj, &drc, &figs, err))) goto done;
+        if (drc) { *err = dj.err; rc = drc; goto done; }
+    }
     stage_time(info, "render", t0);
     progress(o, "figures %s", "", gq_wall_s() - t0);
 

@@ -1746,22 +1746,23 @@ int gq_render_figures_ahead(const char *fig_dir, const gq_case *c, const gq_mode
     figctx x;
     rc = ctx_init(&x, fig_dir, c, m, r, k, &list, err);
     if (!rc) rc = plan(&x);
+    /* the 3-D mode shapes first: they need the modal results alone, and the
+    ** render stage draws them on one thread only (one OSMesa context), so
+    ** drawn here they leave it plots, which it shares among all threads */
     unsigned char dig[32];
-    for (int j = 0; !rc && j < x.npj && !(stop && stop(stop_user)); j++) {
-        const gq_figure *g = &list.f[x.pj[j].fig];
-        gq_plot_digest(x.pj[j].p, dig);
-        rc = gq_plot_write(x.pj[j].p, g->png_path, g->vec_path, DPI, err);
-        if (!rc) rc = gq_plot_write_csv(x.pj[j].p, g->csv_path, err);
-        if (!rc) rc = fc_add(fc, g, dig) ? gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory") : GQ_OK;
-        gq_plot_free(x.pj[j].p);
-        x.pj[j].p = NULL;
-    }
-    if (!rc && x.nmj > 0 && !(stop && stop(stop_user))) {
+    if (!rc && x.nmj > 0) {
         const gq_value *v = gq_results_get(r, "modal.shapes_unit");
-        gq_ms3d *ms = gq_ms3d_alloc(x.mode_w, 420, 2, err);
-        double *shape = malloc((size_t)v->nrow * sizeof *shape);
-        if (!ms || !shape) rc = ms ? gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory") : (err && err->code ? err->code : GQ_EIO);
+        gq_ms3d *ms = NULL;
+        double *shape = NULL;
         for (int j = 0; !rc && j < x.nmj && !(stop && stop(stop_user)); j++) {
+            if (!ms) { /* the context once, when there is a first shape to draw */
+                ms = gq_ms3d_alloc(x.mode_w, 420, 2, err);
+                shape = malloc((size_t)v->nrow * sizeof *shape);
+                if (!ms || !shape) {
+                    rc = ms ? gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory") : (err && err->code ? err->code : GQ_EIO);
+                    break;
+                }
+            }
             const mode_job *mj = &x.mj[j];
             const gq_figure *g = &list.f[mj->fig];
             for (int i = 0; i < v->nrow; i++) shape[i] = v->data[i * v->ncol + mj->k];
@@ -1772,6 +1773,15 @@ int gq_render_figures_ahead(const char *fig_dir, const gq_case *c, const gq_mode
         }
         free(shape);
         gq_ms3d_free(ms);
+    }
+    for (int j = 0; !rc && j < x.npj && !(stop && stop(stop_user)); j++) {
+        const gq_figure *g = &list.f[x.pj[j].fig];
+        gq_plot_digest(x.pj[j].p, dig);
+        rc = gq_plot_write(x.pj[j].p, g->png_path, g->vec_path, DPI, err);
+        if (!rc) rc = gq_plot_write_csv(x.pj[j].p, g->csv_path, err);
+        if (!rc) rc = fc_add(fc, g, dig) ? gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory") : GQ_OK;
+        gq_plot_free(x.pj[j].p);
+        x.pj[j].p = NULL;
     }
     ctx_free(&x);
     gq_figures_free_contents(&list);
@@ -1788,6 +1798,15 @@ int gq_render_figures_cached(const char *fig_dir, const gq_case *c, const gq_mod
                              const gq_results *r, const gq_checks *k, const gq_figcache *fc,
                              gq_figures *out, gq_error *err)
 {
+    return gq_render_figures_side(fig_dir, c, m, r, k, fc, NULL, NULL, NULL, out, err);
+}
+
+int gq_render_figures_side(const char *fig_dir, const gq_case *c, const gq_model *m,
+                           const gq_results *r, const gq_checks *k, const gq_figcache *fc,
+                           int (*side)(void *), void *side_user, int *side_rc, gq_figures *out,
+                           gq_error *err)
+{
+    if (side_rc) *side_rc = GQ_OK;
     if (!fig_dir || !r || !out)
         return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "gq_render_figures: NULL argument");
     int rc = mkdir_p(fig_dir, err);
@@ -1841,11 +1860,16 @@ int gq_render_figures_cached(const char *fig_dir, const gq_case *c, const gq_mod
     gq_error em;
     gq_error_clear(&em);
     if (!rc) {
-        int nthreads = omp_get_max_threads();
-        if (nthreads > x.npj + (nmodes_draw > 0)) nthreads = x.npj + (nmodes_draw > 0);
+        int nthreads = omp_get_max_threads(), njobs = x.npj + (nmodes_draw > 0) + (side != NULL);
+        if (nthreads > njobs) nthreads = njobs;
         if (nthreads < 1) nthreads = 1;
 #pragma omp parallel num_threads(nthreads)
         {
+            /* the side job on the last thread (the one that draws no mode shapes, if there are two) */
+            if (side && omp_get_thread_num() == omp_get_num_threads() - 1) {
+                int src = side(side_user);
+                if (side_rc) *side_rc = src;
+            }
             if (omp_get_thread_num() == 0 && nmodes_draw > 0) {
                 double t0 = gq_wall_s();
                 mrc = draw_modes(&x, &em);

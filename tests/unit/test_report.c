@@ -19,6 +19,7 @@
 
 #include <cairo.h>
 
+#include "gq_io.h"
 #include "gq_render.h"
 #include "gq_report.h"
 #include "gq_run.h"
@@ -686,6 +687,20 @@ static int same_pdf_but_date(const char *a, const char *b)
     return same;
 }
 
+/* A side job of gq_render_figures_side: the data files of the results, counted. */
+typedef struct side_data { char dir[600]; const gq_results *r; int calls, fail; } side_data;
+
+static int side_write_data(void *user)
+{
+    side_data *d = user;
+    gq_error e;
+    gq_error_clear(&e);
+    int rc = gq_io_write_data_csv(d->dir, d->r, &e);
+#pragma omp atomic
+    d->calls++;
+    return d->fail ? GQ_EIO : rc;
+}
+
 START_TEST(test_figures_thread_count)
 {
     gq_error err;
@@ -702,7 +717,23 @@ START_TEST(test_figures_thread_count)
         tpath(d[t], sizeof d[t], name);
         memset(&f[t], 0, sizeof f[t]);
         omp_set_num_threads(threads[t]);
-        ck_assert_int_eq(gq_render_figures(d[t], c, NULL, r, k, &f[t], &err), GQ_OK);
+        /* with the data files as the side job: run once, the same files on any thread count */
+        side_data sd;
+        memset(&sd, 0, sizeof sd);
+        snprintf(sd.dir, sizeof sd.dir, "%s_data", d[t]);
+        ck_assert_int_eq(mkdir(sd.dir, 0777), 0);
+        sd.r = r;
+        sd.fail = t == 2; /* its failure is reported, the figures are still drawn */
+        int src = -1;
+        ck_assert_int_eq(gq_render_figures_side(d[t], c, NULL, r, k, NULL, side_write_data, &sd, &src, &f[t], &err),
+                         GQ_OK);
+        ck_assert_int_eq(sd.calls, 1);
+        ck_assert_int_eq(src, t == 2 ? GQ_EIO : GQ_OK);
+        if (t > 0) {
+            char cmd[1400], out[256];
+            snprintf(cmd, sizeof cmd, "diff -r '%s_data' '%s'", d[0], sd.dir);
+            ck_assert_msg(run_capture(cmd, out, sizeof out) == 0, "data files differ (%d threads)", threads[t]);
+        }
     }
     ck_assert_int_gt(f[0].n, 5);
     for (int t = 1; t < 3; t++) {
