@@ -6,6 +6,9 @@
 **     2  bad input (case files, command line) or an unusable output folder
 */
 #include <libgen.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -394,6 +397,16 @@ static void release_caches(void)
 
 int main(int argc, char **argv)
 {
+#ifdef __GLIBC__
+    /* Large blocks (image buffers of the figures, the OSMesa renderer's and the
+    ** solvers' work arrays) are allocated and freed again and again in one run:
+    ** from the heap, kept after free, rather than a fresh zeroed mapping each
+    ** time (a page fault per 4 KiB; measured on the flagship: system time
+    ** 0.31 s against 0.40 s, the 3-D mode shapes a tenth less CPU, the same
+    ** peak resident set). */
+    mallopt(M_MMAP_THRESHOLD, 64 << 20);
+    mallopt(M_TRIM_THRESHOLD, 256 << 20);
+#endif
     atexit(release_caches);
     if (argc < 2) { usage(stderr); return 2; }
     const char *cmd = argv[1];
