@@ -385,8 +385,11 @@ typedef struct gq_ls_dynamic_cfg {
     int phase_samples;          /* dynamic_phase_samples: phase sets of the sampled intervals (0: none) */
     double torque_range_Nm[2];  /* torque_range: admissible input torques (0, 0: the case's) */
     int solver;                 /* dynamic_solver: GQ_LS_SOLVER_FLOQUET (default) or _ARKODE */
-    int substeps;               /* floquet_substeps: fixed steps per output sample (default 2) */
+    int substeps;               /* floquet_substeps: fixed steps per output sample (default 1) */
+    int samples_per_step;       /* floquet_samples_per_step: output samples per step (default 1; > 1 with
+                                ** substeps <= 1 only: a longer step, the records between by Hermite) */
     int estimate_unum;          /* 1: also the basis at twice the step (u_num by step halving) */
+    int serial_bases;           /* tests: 1 = the two bases one after the other (default: on two threads) */
     int intervals;              /* dynamic_intervals: reachable sets from the Floquet basis (default yes) */
     int interval_max_eval;      /* dynamic_interval_evals: evaluations per stage search (default 32) */
 } gq_ls_dynamic_cfg;

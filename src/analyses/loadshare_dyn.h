@@ -63,8 +63,8 @@ typedef struct ls_group {
 
 /* The periodic steady state of every group over the parametric period Tp
 ** (the common period of the meshes and the anisotropic turning supports):
-** the transmitted mesh force of group g at sample p (time p dt) is
-** P[(g np + p) n_mesh + e]; the steady state repeats as P(t + Tp) = mu_g P(t),
+** the transmitted mesh force of group g at sample p (time p dt; p a
+** multiple of stride) is P[(g (np / stride) + p / stride) n_mesh + e]; the steady state repeats as P(t + Tp) = mu_g P(t),
 ** mu_g = exp(i nu_g w Tp) (torque: mu = 1, P real). */
 typedef struct ls_basis {
     int ng, n_mesh, nsrc;
@@ -75,8 +75,10 @@ typedef struct ls_basis {
     double torque0_Nm;
     long np;
     double Tp_s, dt_s, w_in;
-    int substeps;               /* integration steps per stride output samples */
+    int substeps;               /* as given to gq_ls_floquet_basis (the step: h_s) */
     int stride;                 /* 1: every output sample; 2: every other (the step-halving estimate) */
+    int samples_per_step;       /* recorded samples per step (1, or -substeps) */
+    double h_s;                 /* the RK4 step, s */
     double complex *mu;         /* ng */
     double complex *P;          /* ng x np x n_mesh */
     double periodic_rel;        /* max |X(Tp) - mu X(0)| / max |X(0)| of the second pass */
@@ -84,8 +86,12 @@ typedef struct ls_basis {
     int n_cols;                 /* integrated columns, both passes */
 } ls_basis;
 
-/* Build the basis (np % stride == 0; with stride 2 only the even samples of
-** P are filled): monodromy and particular solutions over [0, Tp] (pass 1),
+/* Build the basis over np output samples of Tp (time step dt = Tp / np),
+** recording every stride-th; the RK4 step is h = stride dt / substeps
+** (substeps >= 1 steps per recorded sample) or, substeps = -k <= -2, h = k
+** stride dt (one step per k recorded samples, the samples between from the
+** cubic Hermite interpolant of the displacements); np must be a multiple of
+** stride (and of k stride). With stride 2 only the even samples are recorded: monodromy and particular solutions over [0, Tp] (pass 1),
 ** the periodic initial states (LAPACK zgesv), the steady states over [0, Tp]
 ** (pass 2). sign: transmitted-load signs of the meshes (gq_ls_static). */
 int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k, const double *sign,
@@ -98,5 +104,9 @@ void gq_ls_floquet_free(ls_basis *b);
 ** the input torque torque_factor x the basis torque. */
 void gq_ls_floquet_forces(const ls_basis *b, const double *phase_rad, double torque_factor, long nt,
                           double *F);
+/* The same at every every-th sample only (every a multiple of the basis'
+** stride): F[(p / every) * n_mesh + e], p = 0, every, .. < nt. */
+void gq_ls_floquet_forces_every(const ls_basis *b, const double *phase_rad, double torque_factor, long nt,
+                                int every, double *F);
 
 #endif

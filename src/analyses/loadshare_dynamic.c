@@ -42,6 +42,7 @@
 */
 #include <lapacke.h>
 #include <nlopt.h>
+#include <pthread.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -51,6 +52,9 @@
 #include "gq_loadshare.h"
 #include "gq_ode.h"
 #include "loadshare_dyn.h"
+
+/* Floquet: the bound on |lambda|_max h of a step spanning several output samples (gq_ls_dynamic_run) */
+#define LS_LAMH_LONG 1.0
 
 static double bdot(const gq_mesh *ms, const double *q)
 {
@@ -366,6 +370,29 @@ static double envelope_repeat(const gq_model *m, const gq_ls_dynamic_out *o, con
     return dmax;
 }
 
+/* One Floquet basis (gq_ls_floquet_basis) as a job for a thread. */
+typedef struct basis_job {
+    const dyn *d;
+    const gq_errors *e;
+    const gq_kinematics *k;
+    const double *sign;
+    double torque_Nm, Tp_s;
+    long np;
+    int substeps, stride;
+    ls_basis *b;
+    gq_error err;
+    int rc;
+} basis_job;
+
+static void *basis_job_run(void *arg)
+{
+    basis_job *j = arg;
+    gq_error_clear(&j->err);
+    j->rc = gq_ls_floquet_basis(j->d, j->e, j->k, j->sign, j->torque_Nm, j->Tp_s, j->np, j->substeps, j->stride,
+                                j->b, &j->err);
+    return NULL;
+}
+
 int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cfg *cfg,
                       gq_ls_dynamic_out *out, gq_error *err)
 {
@@ -677,20 +704,44 @@ int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_c
         out->basis = bf;
         /* the step: the case's substeps, at least enough for |lambda|_max h <= 0.4 (RK4's
         ** error on the fastest mode of the mean system (0.4)^5 / 120 < 1e-4 per step; the
-        ** estimate at 2h stays well inside the stability bound 2.8) */
+        ** estimate at 2h stays well inside the stability bound 2.83). On request
+        ** (floquet_samples_per_step = k > 1) one step spans k output samples, the records
+        ** between the steps from the cubic Hermite interpolant of the displacements, as
+        ** long as |lambda|_max h <= LS_LAMH_LONG = 1 (the estimate at 2h <= 2 inside the
+        ** stability interval) and npTp is a multiple of 2k (the estimate at 2h records
+        ** every other sample). Measured on the flagship at k = 2 (|lambda|h 0.75): the
+        ** coefficients move by 3.5e-4 against a 4x finer step (u_num 1.4e-3), but single
+        ** mesh-force values by up to 2 % (the minimum force, at a change of the number of
+        ** tooth pairs): not the default. */
+        double lam_dt = sm.lam_max * (Tp_s / npTp);
         int sub = cfg->substeps > 0 ? cfg->substeps : 1;
-        int sub_min = (int)ceil(sm.lam_max * (Tp_s / npTp) / 0.4 - 1e-9);
+        int sub_min = (int)ceil(lam_dt / 0.4 - 1e-9);
         if (sub < sub_min) sub = sub_min;
-        out->lam_max_h = sm.lam_max * Tp_s / npTp / sub;
-        /* the basis at the step, then at twice the step (u_num; the even samples) */
-        if ((rc = gq_ls_floquet_basis(&d, &cfg->errors, &k, st->sign, c->input_torque_Nm, Tp_s, npTp, sub, 1,
-                                      &bf[0], err))) { slow_modes_free(&sm); goto done; }
-        if (cfg->estimate_unum && npTp % 2 == 0 &&
-            (rc = gq_ls_floquet_basis(&d, &cfg->errors, &k, st->sign, c->input_torque_Nm, Tp_s, npTp, sub, 2,
-                                      &bf[1], err))) { slow_modes_free(&sm); goto done; }
+        int sps = cfg->samples_per_step > 1 && cfg->substeps <= 1 ? cfg->samples_per_step : 1;
+        if (sps > 1 && lam_dt > 0 && sps * lam_dt > LS_LAMH_LONG) sps = (int)floor(LS_LAMH_LONG / lam_dt + 1e-9);
+        while (sps > 1 && npTp % (2L * sps) != 0) sps--;
+        if (sps > 1) sub = -sps;
+        out->lam_max_h = sub > 0 ? lam_dt / sub : lam_dt * -sub;
+        /* the basis at the step and at twice the step (u_num; the even samples): two
+        ** independent computations on disjoint memory, the second on a thread of its own
+        ** (the same results as one after the other, bit for bit) */
+        basis_job j2 = {&d, &cfg->errors, &k, st->sign, c->input_torque_Nm, Tp_s, npTp, sub, 2, &bf[1], {0}, GQ_OK};
+        int two = cfg->estimate_unum && npTp % 2 == 0, threaded = 0;
+        pthread_t th;
+        if (two && !cfg->serial_bases) threaded = pthread_create(&th, NULL, basis_job_run, &j2) == 0;
+        rc = gq_ls_floquet_basis(&d, &cfg->errors, &k, st->sign, c->input_torque_Nm, Tp_s, npTp, sub, 1, &bf[0], err);
+        if (threaded) pthread_join(th, NULL);
+        else if (two && !rc) basis_job_run(&j2);
+        if (!rc && two && j2.rc) {
+            rc = j2.rc;
+            if (err) *err = j2.err;
+        }
+        if (rc) { slow_modes_free(&sm); goto done; }
         gq_ls_floquet_forces(&bf[0], bf[0].phase0_rad, 1.0, out->nt, out->F_N);
         out->n_steps = bf[0].n_steps + bf[1].n_steps;
-        out->n_rhs = bf[0].n_rhs * bf[0].n_cols + bf[1].n_rhs * bf[1].n_cols;
+        /* column right-hand sides: n_rhs counts the stages of both passes, n_cols the
+        ** columns of both (the passes integrate nc1 and nc2 columns over the same steps) */
+        out->n_rhs = (bf[0].n_rhs * bf[0].n_cols + bf[1].n_rhs * bf[1].n_cols) / 2;
         out->repeat_rel = bf[0].periodic_rel;
         out->n_shots = 0;
         slow_modes_free(&sm);
@@ -858,6 +909,7 @@ int gq_ls_dynamic_cfg_parse(gq_ini *ini, const gq_case *c, gq_ls_dynamic_cfg *cf
         (rc = gq_ini_get_choice(ini, "loadshare", "dynamic_solver", 0, solvers, GQ_LS_SOLVER_FLOQUET,
                                 &cfg->solver, err)) ||
         (rc = gq_ini_get_int(ini, "loadshare", "floquet_substeps", 0, 1, 64, 1, &cfg->substeps, err)) ||
+        (rc = gq_ini_get_int(ini, "loadshare", "floquet_samples_per_step", 0, 1, 8, 1, &cfg->samples_per_step, err)) ||
         (rc = gq_ini_get_choice(ini, "loadshare", "dynamic_intervals", 0, yn, 1, &cfg->intervals, err)) ||
         (rc = gq_ini_get_int(ini, "loadshare", "dynamic_interval_evals", 0, 1, 100000, 32,
                              &cfg->interval_max_eval, err)))
@@ -954,8 +1006,10 @@ static void quant_name(const gq_model *m, int idx, char *buf, size_t n)
 }
 
 /* eq. 34-37 from a force record F (layout of o->F_N, the window of o). */
-static void pi_of_forces(const gq_model *m, const gq_ls_dynamic_out *o, const double *F,
-                         double pi[GQ_MAX_STAGES][2][GQ_MAX_PLANETS])
+/* pi_of_forces on the samples p of o (times o->t_s[p]) with their forces at
+** F[p * fstride * n_mesh] (fstride 2: every other row of a record) */
+static void pi_of_forces_strided(const gq_model *m, const gq_ls_dynamic_out *o, const double *F, int fstride,
+                                 double pi[GQ_MAX_STAGES][2][GQ_MAX_PLANETS])
 {
     int nm = o->n_mesh;
     for (int j = 0; j < m->n_stages; j++) {
@@ -981,12 +1035,18 @@ static void pi_of_forces(const gq_model *m, const gq_ls_dynamic_out *o, const do
                 }
                 if (p == o->nt) break;
                 for (int i = 0; i < np; i++) {
-                    double f = F[(size_t)p * nm + a0 + kind * np + i];
+                    double f = F[(size_t)p * fstride * nm + a0 + kind * np + i];
                     if (f > bm[i]) bm[i] = f;
                 }
             }
         }
     }
+}
+
+static void pi_of_forces(const gq_model *m, const gq_ls_dynamic_out *o, const double *F,
+                         double pi[GQ_MAX_STAGES][2][GQ_MAX_PLANETS])
+{
+    pi_of_forces_strided(m, o, F, 1, pi);
 }
 
 /* The phases of every eccentricity with a nonzero amplitude (sun, ring,
@@ -1150,7 +1210,15 @@ typedef struct dyn_eval {
     double s;
     long *cstart;               /* (kind, planet, cycle) -> first candidate; 2 np ncyc + 1 */
     long *cp;                   /* candidate sample */
-    double *wr, *wi;            /* ng x nper weights of the current evaluation */
+    /* the basis at the candidates, packed for the evaluations by columns
+    ** (column k of candidate a at cd[k * ncand + a]): column 0 the torque
+    ** force, then Re, Im of every error group's force (cw columns); the
+    ** candidates in runs of one parametric period: run r is [ra[r], ra[r + 1])
+    ** in period rm[r]; fv[a] the force of the current evaluation */
+    double *cd, *fv;
+    long ncand, *ra;
+    int *rm, nrun, cw;
+    double *w;                  /* nper x 2 (ng - 1): cos, sin of the weights of the current evaluation */
     int target, maximise;       /* quantity of the stage and direction of the search */
     double *lo, *hi;            /* the stage's quantities: evaluated range */
     double *plo, *phi_;         /* at the case's torque (phase interval) */
@@ -1159,16 +1227,31 @@ typedef struct dyn_eval {
     long n_eval;
 } dyn_eval;
 
-static double dyn_force(const dyn_eval *v, long p, int e)
+/* The force of every candidate at the current weights: fv[a] = torque force
+** + s sum_g (cos w_g Re P_g - sin w_g Im P_g), the groups summed in order;
+** by runs of one period and blocks of candidates (vectorised over them). */
+static void dyn_forces(dyn_eval *v)
 {
-    const ls_basis *b = v->b;
-    long m = p / b->np, pp = p % b->np;
-    double f = creal(b->P[(size_t)pp * b->n_mesh + e]), x = 0;
-    for (int g = 1; g < b->ng; g++) {
-        double complex P = b->P[((size_t)g * b->np + pp) * b->n_mesh + e];
-        x += v->wr[(size_t)g * v->nper + m] * creal(P) - v->wi[(size_t)g * v->nper + m] * cimag(P);
+    long n = v->ncand;
+    int nw = v->cw - 1;
+    double x[256];
+    for (int r = 0; r < v->nrun; r++) {
+        const double *w = v->w + (size_t)v->rm[r] * nw;
+        for (long a0 = v->ra[r]; a0 < v->ra[r + 1]; a0 += 256) {
+            int nb = (int)(v->ra[r + 1] - a0 < 256 ? v->ra[r + 1] - a0 : 256);
+            for (int a = 0; a < nb; a++) x[a] = 0;
+            for (int g = 0; g < nw; g += 2) {
+                const double *re = v->cd + (size_t)(1 + g) * n + a0, *im = re + n;
+                double wr = w[g], wi = w[g + 1];
+#pragma omp simd
+                for (int a = 0; a < nb; a++) x[a] += wr * re[a] - wi * im[a];
+            }
+            const double *c0 = v->cd + a0;
+            double *f = v->fv + a0;
+#pragma omp simd
+            for (int a = 0; a < nb; a++) f[a] = c0[a] + v->s * x[a];
+        }
     }
-    return f + v->s * x;
 }
 
 /* R(p, e) = sum over the error groups of |P_g| (the triangle inequality),
@@ -1202,9 +1285,9 @@ static int dyn_eval_init(dyn_eval *v, const gq_model *m, const gq_ls_dynamic_out
     int np = v->np, a0 = first_mesh(m, j);
     size_t ng = (size_t)2 * np * v->ncyc;
     v->cstart = gq_calloc(ng + 1, sizeof(long));
-    v->wr = gq_calloc((size_t)b->ng * v->nper, sizeof(double));
-    v->wi = gq_calloc((size_t)b->ng * v->nper, sizeof(double));
-    if (!v->cstart || !v->wr || !v->wi) return GQ_ENOMEM;
+    v->cw = 1 + 2 * (b->ng - 1);
+    v->w = gq_calloc((size_t)v->nper * (v->cw - 1) + 1, sizeof(double));
+    if (!v->cstart || !v->w) return GQ_ENOMEM;
     size_t cap = 1024, n = 0;
     v->cp = gq_calloc(cap, sizeof(long));
     if (!v->cp) return GQ_ENOMEM;
@@ -1215,13 +1298,14 @@ static int dyn_eval_init(dyn_eval *v, const gq_model *m, const gq_ls_dynamic_out
                 long p0, p1;
                 cycle_samples(o, j, cy, &p0, &p1);
                 double lmax = -INFINITY;
-                for (long p = p0; p < p1; p++) {
-                    double l = creal(b->P[(size_t)(p % b->np) * b->n_mesh + e]) - s * dyn_bound_R(b, p, e);
+                long pp0 = p0 % b->np;   /* p % np, stepped along (no division per sample) */
+                for (long p = p0, pp = pp0; p < p1; p++, pp = pp + 1 == b->np ? 0 : pp + 1) {
+                    double l = creal(b->P[(size_t)pp * b->n_mesh + e]) - s * Rt[(size_t)pp * b->n_mesh + e];
                     if (l > lmax) lmax = l;
                 }
                 v->cstart[((size_t)kind * np + i) * v->ncyc + cy] = (long)n;
-                for (long p = p0; p < p1; p++) {
-                    double u = creal(b->P[(size_t)(p % b->np) * b->n_mesh + e]) + s * dyn_bound_R(b, p, e);
+                for (long p = p0, pp = pp0; p < p1; p++, pp = pp + 1 == b->np ? 0 : pp + 1) {
+                    double u = creal(b->P[(size_t)pp * b->n_mesh + e]) + s * Rt[(size_t)pp * b->n_mesh + e];
                     if (u < lmax) continue;
                     if (n == cap) {
                         long *x = realloc(v->cp, 2 * cap * sizeof(long));
@@ -1233,26 +1317,58 @@ static int dyn_eval_init(dyn_eval *v, const gq_model *m, const gq_ls_dynamic_out
                 }
             }
     v->cstart[ng] = (long)n;
+    v->ncand = (long)n;
+    v->cd = gq_calloc(n * v->cw + 1, sizeof(double));
+    v->fv = gq_calloc(n + 1, sizeof(double));
+    v->ra = gq_calloc(n + 2, sizeof(long));
+    v->rm = gq_calloc(n + 1, sizeof(int));
+    if (!v->cd || !v->fv || !v->ra || !v->rm) return GQ_ENOMEM;
+    v->nrun = 0;
+    for (size_t a = 0; a < n; a++) {
+        int m = (int)(v->cp[a] / b->np);
+        if (a == 0 || m != v->rm[v->nrun - 1]) {
+            v->ra[v->nrun] = (long)a;
+            v->rm[v->nrun++] = m;
+        }
+    }
+    v->ra[v->nrun] = (long)n;
+    /* group by group: each group's record is read in sample order */
+    for (int g = 0; g < b->ng; g++)
+        for (int kind = 0; kind < 2; kind++)
+            for (int i = 0; i < np; i++) {
+                int e = a0 + kind * np + i;
+                size_t c0 = ((size_t)kind * np + i) * v->ncyc;
+                for (long a = v->cstart[c0]; a < v->cstart[c0 + v->ncyc]; a++) {
+                    long p = v->cp[a], pp = p % b->np;
+                    double complex P = b->P[((size_t)g * b->np + pp) * b->n_mesh + e];
+                    if (g == 0) v->cd[a] = creal(P);
+                    else {
+                        v->cd[(size_t)(2 * g - 1) * n + a] = creal(P);
+                        v->cd[(size_t)(2 * g) * n + a] = cimag(P);
+                    }
+                }
+            }
     return GQ_OK;
 }
 
 static void dyn_eval_free(dyn_eval *v)
 {
-    free(v->cstart); free(v->cp); free(v->wr); free(v->wi);
+    free(v->cstart); free(v->cp); free(v->cd); free(v->fv); free(v->ra); free(v->rm); free(v->w);
 }
 
 /* The stage's quantities (quant_values order) at phases phi[nsrc]. */
 static void dyn_eval_q(dyn_eval *v, const double *phi, double *q)
 {
     const ls_basis *b = v->b;
-    int np = v->np, a0 = first_mesh(v->m, v->j);
+    int np = v->np;
     for (int g = 1; g < b->ng; g++) {
         double ph = b->g[g].src >= 0 ? phi[b->g[g].src] : 0.0, th = b->g[g].nu * b->w_in * b->Tp_s;
         for (int m = 0; m < v->nper; m++) {
-            v->wr[(size_t)g * v->nper + m] = cos(ph + m * th);
-            v->wi[(size_t)g * v->nper + m] = sin(ph + m * th);
+            v->w[(size_t)m * (v->cw - 1) + 2 * (g - 1)] = cos(ph + m * th);
+            v->w[(size_t)m * (v->cw - 1) + 2 * (g - 1) + 1] = sin(ph + m * th);
         }
     }
+    dyn_forces(v);
     double pi[2][GQ_MAX_PLANETS];
     for (int kind = 0; kind < 2; kind++) {
         for (int i = 0; i < np; i++) pi[kind][i] = 1.0;
@@ -1262,7 +1378,7 @@ static void dyn_eval_q(dyn_eval *v, const double *phi, double *q)
                 size_t c = ((size_t)kind * np + i) * v->ncyc + cy;
                 pk[i] = -INFINITY;
                 for (long a = v->cstart[c]; a < v->cstart[c + 1]; a++) {
-                    double f = dyn_force(v, v->cp[a], a0 + kind * np + i);
+                    double f = v->fv[a];
                     if (f > pk[i]) pk[i] = f;
                 }
                 sum += pk[i];
@@ -1508,26 +1624,21 @@ static int put_unum(const gq_model *m, const gq_ls_dynamic_out *o, gq_results *r
     if (!bf || bf[1].np <= 0) return GQ_OK;
     int nm = o->n_mesh, nq = n_quant(m), rc = GQ_OK;
     long ne = (o->nt + 1) / 2;
-    double *F2 = gq_calloc((size_t)o->nt * nm, sizeof(double));
-    double *Fe = gq_calloc((size_t)ne * nm, sizeof(double)), *Fe2 = gq_calloc((size_t)ne * nm, sizeof(double));
+    double *Fe2 = gq_calloc((size_t)ne * nm, sizeof(double));
     double *te = gq_calloc((size_t)ne, sizeof(double));
     double *q1 = gq_calloc((size_t)nq, sizeof(double)), *q2 = gq_calloc((size_t)nq, sizeof(double));
-    if (!F2 || !Fe || !Fe2 || !te || !q1 || !q2) {
+    if (!Fe2 || !te || !q1 || !q2) {
         rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
         goto out;
     }
-    gq_ls_floquet_forces(&bf[1], bf[1].phase0_rad, 1.0, o->nt, F2);
-    for (long p = 0; p < ne; p++) {
-        te[p] = o->t_s[2 * p];
-        memcpy(Fe + (size_t)p * nm, o->F_N + (size_t)(2 * p) * nm, sizeof(double) * (size_t)nm);
-        memcpy(Fe2 + (size_t)p * nm, F2 + (size_t)(2 * p) * nm, sizeof(double) * (size_t)nm);
-    }
+    gq_ls_floquet_forces_every(&bf[1], bf[1].phase0_rad, 1.0, o->nt, 2, Fe2);   /* the even samples */
+    for (long p = 0; p < ne; p++) te[p] = o->t_s[2 * p];
     gq_ls_dynamic_out oe = *o;
     oe.nt = ne;
     oe.t_s = te;
     oe.dt_s = 2 * o->dt_s;
     double pi[GQ_MAX_STAGES][2][GQ_MAX_PLANETS];
-    pi_of_forces(m, &oe, Fe, pi);
+    pi_of_forces_strided(m, &oe, o->F_N, 2, pi);
     quant_values(m, pi, q1);
     pi_of_forces(m, &oe, Fe2, pi);
     quant_values(m, pi, q2);
@@ -1542,7 +1653,7 @@ static int put_unum(const gq_model *m, const gq_ls_dynamic_out *o, gq_results *r
         }
     }
 out:
-    free(F2); free(Fe); free(Fe2); free(te); free(q1); free(q2);
+    free(Fe2); free(te); free(q1); free(q2);
     return rc;
 }
 
@@ -1602,17 +1713,23 @@ static int dy_run(const gq_case *c, const gq_model *m, const void *cfgv, gq_resu
     char how[900];
     if (o.floquet) {
         const ls_basis *bf = o.basis;
+        char stp[160];
+        if (bf[0].samples_per_step > 1)
+            snprintf(stp, sizeof stp, "one per %d output samples, |lambda|_max h %.2f; the samples between "
+                     "from the cubic Hermite interpolant of the displacements", bf[0].samples_per_step, o.lam_max_h);
+        else
+            snprintf(stp, sizeof stp, "%d per output sample, |lambda|_max h %.2f", bf[0].dt_s > 0 ?
+                     (int)lround(bf[0].dt_s * bf[0].stride / bf[0].h_s) : 1, o.lam_max_h);
         snprintf(how, sizeof how,
                  "periodic steady state by Floquet theory and superposition: the responses to the "
                  "torque and to every error source (%d forced right-hand sides) and the monodromy "
                  "matrix over one parametric period Tp = %.5g s (the meshes and the anisotropic turning "
                  "supports), the periodic initial states from (mu I - Phi) y0 = y_p(Tp), the record over "
-                 "the window as the first Tp times mu^m; classical RK4 with fixed steps of %.4g s (%d per "
-                 "output sample), the mesh stiffness of each step its moment-matched quadratic; no "
+                 "the window as the first Tp times mu^m; classical RK4 with fixed steps of %.4g s (%s), "
+                 "the mesh stiffness of each step its moment-matched quadratic; no "
                  "transient; the steady state repeats after Tp to %.2g (|y(Tp) - mu y(0)| / |y(0)|); "
                  "u_num by step halving",
-                 2 * bf[0].ng - 1, o.parametric_period_s, bf[0].dt_s / bf[0].substeps,
-                 bf[0].substeps, o.repeat_rel);
+                 2 * bf[0].ng - 1, o.parametric_period_s, bf[0].h_s, stp, o.repeat_rel);
     } else {
         snprintf(how, sizeof how,
                  "Dormand-Prince 5(4) (ARKODE) rtol %.2g atol %.2g from the static equilibrium; %s %.4g s; "

@@ -28,14 +28,21 @@
 ** column; pass 2: the forced columns from their periodic initial state). The
 ** mesh stiffness is the linear interpolation of 256 samples per mesh cycle
 ** (gq_model_mesh_k): its derivative jumps at every sample, by far the most
-** at the four samples around each change of the number of tooth pairs. The
-** step grid holds the output samples, substeps uniform steps between two of
-** them, and every such large kink of every mesh (|second difference| > 5 %
-** of the curve's range): between two grid points the coefficients are
-** smooth but for the small kinks of the curve's smooth parts. Why a fixed
-** step and not ARKODE: (1) the kinks are known in advance, so the steps can
-** be placed on them, which an error-controlled scheme can only find by
-** rejecting steps; (2) one step advances 2n + ~20 right-hand sides at once
+** at the four samples around each change of the number of tooth pairs, and
+** these kinks fall inside the steps. On each step the curve is replaced by
+** the quadratic with its first three moments over the step (mesh_k_step,
+** exact integrals over the curve's linear pieces): the step's propagator
+** then agrees with the true one to fourth order (the fourth-order Magnus
+** expansion depends on the first two moments only), and the measured error
+** shrinks 16-19x per halving of the step. The moments of every step are
+** computed once and serve both passes. The output samples are step nodes
+** (substeps steps between two of them) or, on request, one step spans
+** several samples and the records between the nodes come from the cubic
+** Hermite interpolant of the displacements (the rates are the other half of
+** the state; error O(h^4), RK4's order). Why a fixed
+** step and not ARKODE: (1) the kinks are known in advance and the step's
+** moments take them in exactly, where an error-controlled scheme finds them
+** only by rejecting steps; (2) one step advances 2n + ~20 right-hand sides at once
 ** (the monodromy and the superposed responses), a matrix of columns that
 ** shares every coefficient evaluation, where ARKODE integrates one state
 ** vector; (3) the accuracy is measured, not controlled: the analysis runs the
@@ -75,81 +82,91 @@ typedef struct blk {
     int *gcol;                 /* first column of each group */
     double *s, *sv, *f;        /* nc each */
     double complex *ph;        /* per group e^{i nu w t} */
+    double rc[2 * 3 * GQ_MAX_STAGES];   /* per turning support cos, sin of 2 rate t */
 } blk;
 
-static double bdot1(const gq_mesh *ms, const double *Y, int nc, int c)
-{
-    double v = 0;
-    for (int a = 0; a < ms->nnz; a++) v += ms->coef[a] * Y[(size_t)ms->idx[a] * nc + c];
-    return v;
-}
-
 /* The accelerations Acc (n x nc) of y' = A(t) y + f(t) for every column (the
-** displacement half of y' is the rate half of y: the stepper uses it directly). */
-GQ_HOT static void blk_rhs(blk *b, double t, const double *kv, const double *Y, double *Acc)
+** displacement half of y' is the rate half of y: the stepper uses it directly).
+** same_t: t is the time of the call before (RK4's two mid-step stages): the
+** error phasors and the turning supports' angles are kept. (Tiling the
+** columns for L1 was measured slower.) */
+GQ_HOT static void blk_rhs(blk *b, double t, int same_t, const double *kv, const double *Y, double *Acc)
 {
     const dyn *d = b->d;
     int n = b->n, nc = b->nc;
-    for (int r = 0; r < n; r++) {
-        double *acc = Acc + (size_t)r * nc;
-        for (int c = 0; c < nc; c++) acc[c] = 0;
-        for (int a = d->rp[r]; a < d->rp[r + 1]; a++) {
-            const double *yr = Y + (size_t)d->ci[a] * nc, v = d->cv[a];
-#pragma omp simd
-            for (int c = 0; c < nc; c++) acc[c] -= v * yr[c];
+    if (!same_t) {
+        for (int g = 0; g < b->ng; g++)
+            if (b->g[g].src != LS_GROUP_TORQUE) b->ph[g] = cexp(I * b->g[g].nu * d->w_in * t);
+        for (int a = 0; a < d->nrot; a++) {
+            const rot_support *r = &d->rot[a];
+            double dk = 0.5 * (r->kx - r->ky), dc = 0.5 * (r->cx - r->cy), rt = r->rate_rad_s;
+            b->rc[2 * a] = 1;
+            b->rc[2 * a + 1] = 0;
+            if (dk != 0 || dc != 0) { b->rc[2 * a] = cos(2.0 * rt * t); b->rc[2 * a + 1] = sin(2.0 * rt * t); }
         }
     }
-    for (int g = 0; g < b->ng; g++)
-        if (b->g[g].src != LS_GROUP_TORQUE) b->ph[g] = cexp(I * b->g[g].nu * d->w_in * t);
-        else
-            for (int r = 0; r < n; r++)
-                if (d->Fm[r] != 0) Acc[(size_t)r * nc + b->gcol[g]] += d->Fm[r];
-    double *s = b->s, *sv = b->sv, *f = b->f;
-    for (int e = 0; e < d->nm; e++) {
-        const gq_mesh *ms = &d->m->mesh[e];
-        double k = kv[e], cm = d->cm[e];
-        for (int c = 0; c < nc; c++) s[c] = sv[c] = 0;
-        for (int a = 0; a < ms->nnz; a++) {
-            const double *q = Y + (size_t)ms->idx[a] * nc, *v = Y + (size_t)(n + ms->idx[a]) * nc;
-            double cf = ms->coef[a];
+    {
+        const int c0 = 0, c1 = nc;
+        for (int r = 0; r < n; r++) {
+            double *acc = Acc + (size_t)r * nc;
+            for (int c = c0; c < c1; c++) acc[c] = 0;
+            for (int a = d->rp[r]; a < d->rp[r + 1]; a++) {
+                const double *yr = Y + (size_t)d->ci[a] * nc, v = d->cv[a];
 #pragma omp simd
-            for (int c = 0; c < nc; c++) { s[c] += cf * q[c]; sv[c] += cf * v[c]; }
+                for (int c = c0; c < c1; c++) acc[c] -= v * yr[c];
+            }
         }
+        for (int g = 0; g < b->ng; g++)
+            if (b->g[g].src == LS_GROUP_TORQUE && b->gcol[g] >= c0 && b->gcol[g] < c1)
+                for (int r = 0; r < n; r++)
+                    if (d->Fm[r] != 0) Acc[(size_t)r * nc + b->gcol[g]] += d->Fm[r];
+        double *s = b->s, *sv = b->sv, *f = b->f;
+        for (int e = 0; e < d->nm; e++) {
+            const gq_mesh *ms = &d->m->mesh[e];
+            double k = kv[e], cm = d->cm[e];
+            for (int c = c0; c < c1; c++) s[c] = sv[c] = 0;
+            for (int a = 0; a < ms->nnz; a++) {
+                const double *q = Y + (size_t)ms->idx[a] * nc, *v = Y + (size_t)(n + ms->idx[a]) * nc;
+                double cf = ms->coef[a];
 #pragma omp simd
-        for (int c = 0; c < nc; c++) f[c] = -k * s[c] - cm * sv[c];
-        /* the errors: k Delta + c Delta' (eq. 26) */
-        for (int g = 0; g < b->ng; g++) {
-            if (b->g[g].src == LS_GROUP_TORQUE) continue;
-            double complex z = b->g[g].D[e] * b->ph[g], zd = I * b->g[g].nu * d->w_in * z;
-            int c = b->gcol[g];
-            f[c] += k * creal(z) + cm * creal(zd);
-            f[c + 1] += k * cimag(z) + cm * cimag(zd);
+                for (int c = c0; c < c1; c++) { s[c] += cf * q[c]; sv[c] += cf * v[c]; }
+            }
+#pragma omp simd
+            for (int c = c0; c < c1; c++) f[c] = -k * s[c] - cm * sv[c];
+            /* the errors: k Delta + c Delta' (eq. 26) */
+            for (int g = 0; g < b->ng; g++) {
+                if (b->g[g].src == LS_GROUP_TORQUE) continue;
+                int c = b->gcol[g];
+                if (c + 1 < c0 || c >= c1) continue;
+                double complex z = b->g[g].D[e] * b->ph[g], zd = I * b->g[g].nu * d->w_in * z;
+                if (c >= c0) f[c] += k * creal(z) + cm * creal(zd);
+                if (c + 1 < c1) f[c + 1] += k * cimag(z) + cm * cimag(zd);
+            }
+            for (int a = 0; a < ms->nnz; a++) {
+                double w = d->minv[ms->idx[a]] * ms->coef[a];
+                double *acc = Acc + (size_t)ms->idx[a] * nc;
+#pragma omp simd
+                for (int c = c0; c < c1; c++) acc[c] += w * f[c];
+            }
         }
-        for (int a = 0; a < ms->nnz; a++) {
-            double w = d->minv[ms->idx[a]] * ms->coef[a];
-            double *acc = Acc + (size_t)ms->idx[a] * nc;
+        /* supports turning relative to the carrier: K(t), C(t) of loadshare_dyn.h */
+        for (int a = 0; a < d->nrot; a++) {
+            const rot_support *r = &d->rot[a];
+            double kb = 0.5 * (r->kx + r->ky), dk = 0.5 * (r->kx - r->ky);
+            double cb = 0.5 * (r->cx + r->cy), dc = 0.5 * (r->cx - r->cy);
+            double c2 = b->rc[2 * a], s2 = b->rc[2 * a + 1], rt = r->rate_rad_s;
+            double kxx = kb + dk * c2, kxy = dk * s2, kyy = kb - dk * c2;
+            double cxx = cb + dc * c2, cxy = dc * s2, cyy = cb - dc * c2;
+            double mx = d->minv[r->ix], my = d->minv[r->ix + 1];
+            const double *qx = Y + (size_t)r->ix * nc, *qy = qx + nc;
+            const double *vx = Y + (size_t)(n + r->ix) * nc, *vy = vx + nc;
+            double *ax = Acc + (size_t)r->ix * nc, *ay = ax + nc;
 #pragma omp simd
-            for (int c = 0; c < nc; c++) acc[c] += w * f[c];
-        }
-    }
-    /* supports turning relative to the carrier: K(t), C(t) of loadshare_dyn.h */
-    for (int a = 0; a < d->nrot; a++) {
-        const rot_support *r = &d->rot[a];
-        double kb = 0.5 * (r->kx + r->ky), dk = 0.5 * (r->kx - r->ky);
-        double cb = 0.5 * (r->cx + r->cy), dc = 0.5 * (r->cx - r->cy);
-        double c2 = 1, s2 = 0, rt = r->rate_rad_s;
-        if (dk != 0 || dc != 0) { c2 = cos(2.0 * rt * t); s2 = sin(2.0 * rt * t); }
-        double kxx = kb + dk * c2, kxy = dk * s2, kyy = kb - dk * c2;
-        double cxx = cb + dc * c2, cxy = dc * s2, cyy = cb - dc * c2;
-        double mx = d->minv[r->ix], my = d->minv[r->ix + 1];
-        const double *qx = Y + (size_t)r->ix * nc, *qy = qx + nc;
-        const double *vx = Y + (size_t)(n + r->ix) * nc, *vy = vx + nc;
-        double *ax = Acc + (size_t)r->ix * nc, *ay = ax + nc;
-#pragma omp simd
-        for (int c = 0; c < nc; c++) {
-            double ux = vx[c] + rt * qy[c], uy = vy[c] - rt * qx[c];
-            ax[c] -= mx * (kxx * qx[c] + kxy * qy[c] + cxx * ux + cxy * uy);
-            ay[c] -= my * (kxy * qx[c] + kyy * qy[c] + cxy * ux + cyy * uy);
+            for (int c = c0; c < c1; c++) {
+                double ux = vx[c] + rt * qy[c], uy = vy[c] - rt * qx[c];
+                ax[c] -= mx * (kxx * qx[c] + kxy * qy[c] + cxx * ux + cxy * uy);
+                ay[c] -= my * (kxy * qx[c] + kyy * qy[c] + cxy * ux + cyy * uy);
+            }
         }
     }
 }
@@ -173,13 +190,19 @@ static void mesh_k_step(const dyn *d, double t, double h, double *kq)
         /* sample nodes in (t, t + h): x = (f t + phase) ns integer */
         double x0 = (f * t + me->phase_cycles) * ns, x1 = (f * (t + h) + me->phase_cycles) * ns;
         double a0 = 0, a1 = 0, a2 = 0, xa = x0;
+        const double *cv = me->curve_N_per_m;
+        int nsi = me->ncurve;
         while (xa < x1) {
-            double xb = floor(xa) + 1.0;
+            double xf = floor(xa), xb = xf + 1.0;
             if (xb > x1) xb = x1;
+            /* the curve between its samples i and i + 1 (periodic): linear in x */
+            long i = (long)fmod(xf, (double)nsi);
+            if (i < 0) i += nsi;
+            double k0 = cv[i], dk = cv[(i + 1) % nsi] - k0;
             double xm = 0.5 * (xa + xb), xh = 0.5 * (xb - xa);
             for (int g = -1; g <= 1; g += 2) {
                 double x = xm + g * gx * xh;
-                double k = gq_model_mesh_k(m, e, (x / ns - me->phase_cycles) / f / d->tscale);
+                double k = k0 + (x - xf) * dk;
                 double u = 2.0 * (x - x0) / (x1 - x0) - 1.0, w = xh / (x1 - x0);   /* du/2 */
                 a0 += w * k;
                 a1 += w * k * u;
@@ -202,44 +225,86 @@ void gq_ls_floquet_free(ls_basis *b)
     memset(b, 0, sizeof *b);
 }
 
-/* RK4 with fixed steps h = dt / substeps over [0, np dt]; the mesh
-** stiffness of each step is its moment-matched quadratic (mesh_k_step). At
-** every output sample, when P is given, the transmitted mesh forces of every
-** group (eq. 32-33, with the stiffness at the sample). */
-GQ_HOT static void blk_march(blk *b, long np, int substeps, int stride, double dt, double *Y, double *wk,
-                             double *kq, double *kv, const double *sign, double complex *P, int ngrp_out)
+/* The mesh projections S[e * nc + c] = b_e . q of every column (rows 0..n-1
+** of Y: displacements; rows n..2n-1 with Y + n nc: rates). */
+static void blk_project(const blk *b, const double *Y, double *S)
+{
+    int nc = b->nc;
+    for (int e = 0; e < b->d->nm; e++) {
+        const gq_mesh *ms = &b->d->m->mesh[e];
+        double *Se = S + (size_t)e * nc;
+        for (int c = 0; c < nc; c++) Se[c] = 0;
+        for (int a = 0; a < ms->nnz; a++) {   /* the order of bdot1's sum, column by column */
+            const double *y = Y + (size_t)ms->idx[a] * nc;
+            double cf = ms->coef[a];
+            for (int c = 0; c < nc; c++) Se[c] += cf * y[c];
+        }
+    }
+}
+
+/* The transmitted mesh forces of every group at recorded sample p of np (time t)
+** from the mesh projections S of the columns (eq. 32-33, with the stiffness
+** at the sample). */
+static void blk_record(const blk *b, long p, long np, double t, const double *S, const double *sign,
+                       double complex *P, int ngrp_out)
+{
+    const dyn *d = b->d;
+    int nm = d->nm, nc = b->nc;
+    double kt[2 * GQ_MAX_STAGES * GQ_MAX_PLANETS];
+    for (int e = 0; e < nm; e++) kt[e] = gq_model_mesh_k(d->m, e, t * d->tscale);
+    for (int g = 0; g < ngrp_out; g++) {
+        int c = b->gcol[g];
+        double complex ph = b->g[g].src == LS_GROUP_TORQUE ? 0 : cexp(I * b->g[g].nu * d->w_in * t);
+        for (int e = 0; e < nm; e++) {
+            const double *Se = S + (size_t)e * nc;
+            double complex v;
+            if (b->g[g].src == LS_GROUP_TORQUE) v = Se[c];
+            else v = Se[c] + I * Se[c + 1] - b->g[g].D[e] * ph;
+            P[((size_t)g * np + p) * nm + e] = sign[e] * kt[e] * v;   /* eq. 32-33 */
+        }
+    }
+}
+
+/* The moment-matched stiffness of every step (mesh_k_step): kqt[s * 3 nm + 3 e + 0..2]. */
+static void mesh_k_table(const dyn *d, long nstep, double h, double *kqt)
+{
+    for (long s = 0; s < nstep; s++) mesh_k_step(d, s * h, h, kqt + (size_t)s * 3 * d->nm);
+}
+
+/* RK4 with fixed steps over [0, np dt]: h = stride dt / substeps (substeps
+** >= 1 steps per recorded sample) or, with substeps = 1 and sps > 1, h = sps
+** stride dt (one step per sps recorded samples). The mesh stiffness of each
+** step is its moment-matched quadratic (mesh_k_step; kqt of mesh_k_table). When P is given, the
+** transmitted mesh forces of every group at every recorded sample (every
+** stride-th): at the step nodes from the state, between them (sps > 1) from
+** the cubic Hermite interpolant of the displacements on the step (the
+** displacements and rates at both ends; error O(h^4), the order of RK4). */
+GQ_HOT static void blk_march(blk *b, long np, int substeps, int sps, int stride, double dt, double *Y,
+                             double *wk, const double *kqt, double *kv, const double *sign, double complex *P,
+                             int ngrp_out, double *S0, double *S1)
 {
     const dyn *d = b->d;
     size_t N = (size_t)2 * b->n * b->nc, H = N / 2;
     /* classical RK4 on [q, v]: the q-stages are the v of the stage before */
     double *a1 = wk, *a2 = wk + H, *a3 = wk + 2 * H, *a4 = wk + 3 * H, *yt = wk + 4 * H;
     double *q = Y, *v = Y + H, *qt = yt, *vt = yt + H, *vs = wk + 6 * H;
-    double h = dt * stride / substeps;
-    long nstep = np / stride * substeps;
+    double h = dt * stride * sps / substeps;
+    long nstep = np / stride / sps * substeps;
+    size_t ns = (size_t)d->nm * b->nc;
     int nm = d->nm;
     for (long s = 0; s <= nstep; s++) {
         double t = s * h;
         if (P && s % substeps == 0 && s < nstep) {
-            long p = s / substeps * stride;
-            for (int g = 0; g < ngrp_out; g++) {
-                int c = b->gcol[g];
-                double complex ph = b->g[g].src == LS_GROUP_TORQUE ? 0 : cexp(I * b->g[g].nu * d->w_in * t);
-                for (int e = 0; e < nm; e++) {
-                    const gq_mesh *ms = &d->m->mesh[e];
-                    double k = gq_model_mesh_k(d->m, e, t * d->tscale);
-                    double complex v;
-                    if (b->g[g].src == LS_GROUP_TORQUE) v = bdot1(ms, Y, b->nc, c);
-                    else v = bdot1(ms, Y, b->nc, c) + I * bdot1(ms, Y, b->nc, c + 1) - b->g[g].D[e] * ph;
-                    P[((size_t)g * np + p) * nm + e] = sign[e] * k * v;   /* eq. 32-33 */
-                }
-            }
+            blk_project(b, Y, S0);
+            blk_record(b, s / substeps * sps, np / stride, t, S0, sign, P, ngrp_out);
+            if (sps > 1) blk_project(b, v, S0 + ns);   /* the rates at the node */
         }
         if (s == nstep) break;
-        mesh_k_step(d, t, h, kq);
+        const double *kq = kqt + (size_t)s * 3 * nm;
         double h2 = 0.5 * h, h6 = h / 6.0;
         /* stage 1 at (q, v); vs accumulates v + 2 v2 + 2 v3 + v4 for the q update */
         for (int e = 0; e < nm; e++) kv[e] = kq[3 * e];
-        blk_rhs(b, t, kv, Y, a1);
+        blk_rhs(b, t, 0, kv, Y, a1);
 #pragma omp simd
         for (size_t a = 0; a < H; a++) {
             qt[a] = q[a] + h2 * v[a];
@@ -247,14 +312,14 @@ GQ_HOT static void blk_march(blk *b, long np, int substeps, int stride, double d
             vs[a] = v[a] + 2.0 * vt[a];
         }
         for (int e = 0; e < nm; e++) kv[e] = kq[3 * e + 1];
-        blk_rhs(b, t + h2, kv, yt, a2);
+        blk_rhs(b, t + h2, 0, kv, yt, a2);
 #pragma omp simd
         for (size_t a = 0; a < H; a++) {
             qt[a] = q[a] + h2 * vt[a];
             vt[a] = v[a] + h2 * a2[a];
             vs[a] += 2.0 * vt[a];
         }
-        blk_rhs(b, t + h2, kv, yt, a3);
+        blk_rhs(b, t + h2, 1, kv, yt, a3);
 #pragma omp simd
         for (size_t a = 0; a < H; a++) {
             qt[a] = q[a] + h * vt[a];
@@ -262,11 +327,25 @@ GQ_HOT static void blk_march(blk *b, long np, int substeps, int stride, double d
             vs[a] += vt[a];
         }
         for (int e = 0; e < nm; e++) kv[e] = kq[3 * e + 2];
-        blk_rhs(b, t + h, kv, yt, a4);
+        blk_rhs(b, t + h, 0, kv, yt, a4);
 #pragma omp simd
         for (size_t a = 0; a < H; a++) {
             q[a] += h6 * vs[a];
             v[a] += h6 * (a1[a] + 2.0 * (a2[a] + a3[a]) + a4[a]);
+        }
+        if (P && sps > 1) {
+            /* the samples inside the step: cubic Hermite of the projections */
+            blk_project(b, Y, S1);
+            blk_project(b, v, S1 + ns);
+            for (int j = 1; j < sps; j++) {
+                double th = (double)j / sps, t2 = th * th, t3 = t2 * th;
+                double h00 = 2 * t3 - 3 * t2 + 1, h10 = (t3 - 2 * t2 + th) * h, h01 = 3 * t2 - 2 * t3,
+                       h11 = (t3 - t2) * h;
+                double *Si = S1 + 2 * ns;
+                for (size_t a = 0; a < ns; a++)
+                    Si[a] = h00 * S0[a] + h10 * S0[ns + a] + h01 * S1[a] + h11 * S1[ns + a];
+                blk_record(b, s * sps + j, np / stride, t + th * h, Si, sign, P, ngrp_out);
+            }
         }
     }
 }
@@ -313,10 +392,17 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
                         gq_error *err)
 {
     memset(b, 0, sizeof *b);
+    if (substeps == 0 || stride < 1 || np <= 0 || np % ((long)stride * (substeps < 0 ? -substeps : 1)) != 0)
+        return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL,
+                            "gq_ls_floquet_basis: %ld samples are not whole steps (substeps %d, stride %d)", np,
+                            substeps, stride);
     int n = d->n, n2 = 2 * n, nm = d->nm, rc;
     double *kq = NULL, *kv = NULL, *Y = NULL, *wk = NULL, *s = NULL, *Y0 = NULL, *Yst = NULL;
     double complex *Z = NULL, *Zr = NULL, *ph = NULL;
     lapack_int *ipiv = NULL;
+    double *S0 = NULL;
+    int sps = substeps < 0 ? -substeps : 1;   /* recorded samples per step */
+    int sub = substeps < 0 ? 1 : substeps;    /* steps per recorded sample */
     b->n_mesh = nm;
     b->np = np;
     b->Tp_s = Tp_s;
@@ -324,6 +410,8 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
     b->w_in = d->w_in;
     b->substeps = substeps;
     b->stride = stride;
+    b->samples_per_step = sps;
+    b->h_s = b->dt_s * stride * sps / sub;
     b->torque0_Nm = torque_Nm;
     if ((rc = make_groups(d, e, k, b))) goto nomem;
     int ng = b->ng, nf = 1 + 2 * (ng - 1);      /* forced columns */
@@ -331,19 +419,21 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
     int nc1 = n2 + nf, nc2 = nf;
     size_t N1 = (size_t)n2 * nc1;
     Y = gq_calloc(N1, sizeof(double));
-    kq = gq_calloc(3 * (size_t)nm, sizeof(double));
+    long nstep = np / stride / sps * sub;
+    kq = gq_calloc(3 * (size_t)nm * nstep, sizeof(double));
     kv = gq_calloc((size_t)nm, sizeof(double));
     wk = gq_calloc(7 * N1 / 2 + 1, sizeof(double));
     s = gq_calloc(3 * (size_t)nc1, sizeof(double));
     b->mu = gq_calloc((size_t)ng, sizeof(double complex));
-    b->P = gq_calloc((size_t)ng * np * nm, sizeof(double complex));
+    b->P = gq_calloc((size_t)ng * (np / stride) * nm, sizeof(double complex));
     Z = gq_calloc((size_t)n2 * n2, sizeof(double complex));
     Zr = gq_calloc((size_t)n2, sizeof(double complex));
     ipiv = gq_calloc((size_t)n2, sizeof(lapack_int));
     ph = gq_calloc((size_t)ng, sizeof(double complex));
     Y0 = gq_calloc((size_t)n2 * nc2, sizeof(double));
     Yst = gq_calloc((size_t)n2 * nc2, sizeof(double));
-    if (!gcol1 || !gcol2 || !kq || !kv || !Y || !wk || !s || !b->mu || !b->P || !Z || !Zr || !ipiv || !ph || !Y0 || !Yst) {
+    S0 = gq_calloc(5 * (size_t)nm * nc2, sizeof(double));
+    if (!S0 || !gcol1 || !gcol2 || !kq || !kv || !Y || !wk || !s || !b->mu || !b->P || !Z || !Zr || !ipiv || !ph || !Y0 || !Yst) {
         free(gcol1); free(gcol2);
         goto nomem;
     }
@@ -354,8 +444,9 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
     }
     /* pass 1: Phi (identity start) and the forced columns from rest */
     for (int r = 0; r < n2; r++) Y[(size_t)r * nc1 + r] = 1.0;
-    blk b1 = {d, n, nc1, n2, ng, b->g, gcol1, s, s + nc1, s + 2 * nc1, ph};
-    blk_march(&b1, np, substeps, stride, b->dt_s, Y, wk, kq, kv, sign, NULL, 0);
+    blk b1 = {d, n, nc1, n2, ng, b->g, gcol1, s, s + nc1, s + 2 * nc1, ph, {0}};
+    mesh_k_table(d, nstep, b->dt_s * stride * sps / sub, kq);
+    blk_march(&b1, np, sub, sps, stride, b->dt_s, Y, wk, kq, kv, sign, NULL, 0, NULL, NULL);
     /* periodic initial states: (mu I - Phi) Y0 = Yp(Tp) */
     for (int g = 0; g < ng && !rc; g++) {
         double complex mu = g == 0 ? 1.0 : cexp(I * b->g[g].nu * d->w_in * Tp_s);
@@ -381,8 +472,8 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
     if (!rc) {
         /* pass 2: the steady states over [0, Tp], recorded */
         memcpy(Yst, Y0, sizeof(double) * (size_t)n2 * nc2);
-        blk b2 = {d, n, nc2, 0, ng, b->g, gcol2, s, s + nc2, s + 2 * nc2, ph};
-        blk_march(&b2, np, substeps, stride, b->dt_s, Yst, wk, kq, kv, sign, b->P, ng);
+        blk b2 = {d, n, nc2, 0, ng, b->g, gcol2, s, s + nc2, s + 2 * nc2, ph, {0}};
+        blk_march(&b2, np, sub, sps, stride, b->dt_s, Yst, wk, kq, kv, sign, b->P, ng, S0, S0 + 2 * (size_t)nm * nc2);
         /* the Floquet condition after pass 2: Y(Tp) = mu Y(0) */
         double dmax = 0, ymax = 0;
         for (int g = 0; g < ng; g++)
@@ -393,7 +484,7 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
                 if (cabs(y0) > ymax) ymax = cabs(y0);
             }
         b->periodic_rel = ymax > 0 ? dmax / ymax : 0;
-        b->n_steps = 2 * (np / stride) * substeps;
+        b->n_steps = 2 * (np / stride / sps) * sub;
         b->n_rhs = 4 * b->n_steps;
         b->n_cols = nc1 + nc2;
     }
@@ -402,29 +493,68 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
 nomem:
     rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
 out:
-    free(kq); free(kv); free(Y); free(wk); free(s); free(Z); free(Zr); free(ipiv); free(ph); free(Y0); free(Yst);
+    free(kq); free(kv); free(Y); free(wk); free(s); free(Z); free(Zr); free(ipiv); free(ph); free(Y0); free(Yst); free(S0);
     if (rc) gq_ls_floquet_free(b);
     return rc;
+}
+
+void gq_ls_floquet_forces_every(const ls_basis *b, const double *phase_rad, double torque_factor, long nt,
+                                int every, double *F)
+{
+    enum { BATCH = 16, CHUNK = 512 };
+    int nm = b->n_mesh;
+    long nr = b->np / b->stride;   /* recorded samples per parametric period */
+    long nper = nt > 0 ? (nt - 1) / b->np + 1 : 0;
+    double complex w[BATCH][1 + GQ_ERR_MAX_CLASS * (1 + GQ_ERR_MAX_SOURCES)];
+    if (every != b->stride) {   /* any sampling: sample by sample */
+        for (long p = 0; p < nt; p += every) {
+            long mper = p / b->np, pp = p % b->np / b->stride;
+            for (int g = 1; g < b->ng; g++)
+                w[0][g] = cexp(I * ((b->g[g].src >= 0 ? phase_rad[b->g[g].src] : 0.0) +
+                                    b->g[g].nu * b->w_in * b->Tp_s * (double)mper));
+            double *Fp = F + (size_t)(p / every) * nm;
+            const double complex *P0 = b->P + (size_t)pp * nm;
+            for (int e = 0; e < nm; e++) Fp[e] = torque_factor * creal(P0[e]);
+            for (int g = 1; g < b->ng; g++) {
+                const double complex *Pg = b->P + ((size_t)g * nr + pp) * nm;
+                double wr = creal(w[0][g]), wi = cimag(w[0][g]);
+                for (int e = 0; e < nm; e++) Fp[e] += wr * creal(Pg[e]) - wi * cimag(Pg[e]);
+            }
+        }
+        return;
+    }
+    /* every == stride: the recorded rows of one period are consecutive rows of
+    ** P and of F. The (sample, mesh) range of a period in blocks that stay in
+    ** cache while every period of a batch is formed from them (P is read once
+    ** per batch, not once per period) */
+    for (long m0 = 0; m0 < nper; m0 += BATCH) {
+        int nb = nper - m0 < BATCH ? (int)(nper - m0) : BATCH;
+        for (int k = 0; k < nb; k++)   /* the weights of each period: e^{i phi} mu^m */
+            for (int g = 1; g < b->ng; g++)
+                w[k][g] = cexp(I * ((b->g[g].src >= 0 ? phase_rad[b->g[g].src] : 0.0) +
+                                    b->g[g].nu * b->w_in * b->Tp_s * (double)(m0 + k)));
+        for (size_t a0 = 0; a0 < (size_t)nr * nm; a0 += CHUNK) {
+            for (int k = 0; k < nb; k++) {
+                long pstart = (m0 + k) * b->np, pend = pstart + b->np < nt ? pstart + b->np : nt;
+                size_t len = (size_t)((pend - pstart + every - 1) / every) * nm;
+                if (a0 >= len) continue;
+                size_t na = len - a0 < CHUNK ? len - a0 : CHUNK;
+                double *f = F + (size_t)(pstart / every) * nm + a0;
+                const double *p0 = (const double *)b->P + 2 * a0;
+                for (size_t a = 0; a < na; a++) f[a] = torque_factor * p0[2 * a];
+                for (int g = 1; g < b->ng; g++) {
+                    const double *pg = (const double *)(b->P + (size_t)g * nr * nm) + 2 * a0;
+                    double wr = creal(w[k][g]), wi = cimag(w[k][g]);
+#pragma omp simd
+                    for (size_t a = 0; a < na; a++) f[a] += wr * pg[2 * a] - wi * pg[2 * a + 1];
+                }
+            }
+        }
+    }
 }
 
 void gq_ls_floquet_forces(const ls_basis *b, const double *phase_rad, double torque_factor, long nt,
                           double *F)
 {
-    int nm = b->n_mesh;
-    double complex w[1 + GQ_ERR_MAX_CLASS * (1 + GQ_ERR_MAX_SOURCES)];
-    for (long p = 0; p < nt; p++) {
-        long mper = p / b->np, pp = p % b->np;
-        if (pp == 0)   /* the weights of this parametric period: e^{i phi} mu^m */
-            for (int g = 1; g < b->ng; g++)
-                w[g] = cexp(I * ((b->g[g].src >= 0 ? phase_rad[b->g[g].src] : 0.0) +
-                                   b->g[g].nu * b->w_in * b->Tp_s * (double)mper));
-        double *Fp = F + (size_t)p * nm;
-        const double complex *P0 = b->P + (size_t)pp * nm;
-        for (int e = 0; e < nm; e++) Fp[e] = torque_factor * creal(P0[e]);
-        for (int g = 1; g < b->ng; g++) {
-            const double complex *Pg = b->P + ((size_t)g * b->np + pp) * nm;
-            double wr = creal(w[g]), wi = cimag(w[g]);
-            for (int e = 0; e < nm; e++) Fp[e] += wr * creal(Pg[e]) - wi * cimag(Pg[e]);
-        }
-    }
+    gq_ls_floquet_forces_every(b, phase_rad, torque_factor, nt, 1, F);
 }

@@ -22,6 +22,7 @@
 
 int gq_bench_loadshare(FILE *out);
 int gq_bench_loadshare_file(FILE *out, const char *model_ini, const char *casedir);
+void gq_bench_target(const char *what, const char *value, const char *target, int met);   /* bench.c */
 
 
 int gq_bench_loadshare_file(FILE *out, const char *model_ini, const char *casedir)
@@ -98,11 +99,15 @@ int gq_bench_loadshare_file(FILE *out, const char *model_ini, const char *casedi
             for (int kind = 0; kind < 2; kind++)
                 for (int i = 0; i < c->stage[j].n_planets; i++)
                     if (fabs(o.pi[j][kind][i] - oa.pi[j][kind][i]) > dmax) dmax = fabs(o.pi[j][kind][i] - oa.pi[j][kind][i]);
-        fprintf(out, "  dynamic analysis        %8.3f s  (%.3f s CPU: Floquet basis at h and 2h, u_num, reachable sets "
-                "of every coefficient)  [target < 0.5 s CPU]\n", t_an, cpu_an);
-        fprintf(out, "  dynamic Floquet basis   %8.3f s  (%.3f s CPU; Tp %.4g s, window %.4g s, %ld RK4 steps, "
-                "%ld rhs x columns, |lambda|h %.2f, steady state repeats to %.1e; Pi", t_dyn, cpu_dyn,
-                o.parametric_period_s, o.window_s, o.n_steps, o.n_rhs, o.lam_max_h, o.repeat_rel);
+        fprintf(out, "  dynamic analysis        %8.3f s  (%.3f s CPU: Floquet bases at h and 2h on two threads, u_num, "
+                "reachable sets of every coefficient)  [target < 0.5 s CPU]\n", t_an, cpu_an);
+        char v[64];
+        snprintf(v, sizeof v, "%.3f s CPU, %.3f s wall", cpu_an, t_an);
+        gq_bench_target("dynamic load-sharing analysis", v, "< 0.5 s CPU", cpu_an < 0.5);
+        fprintf(out, "  dynamic Floquet bases   %8.3f s  (%.3f s CPU; h and 2h; Tp %.4g s, window %.4g s, %ld RK4 steps "
+                "(both bases, both passes), %ld column right-hand sides, |lambda|h %.2f, steady state repeats to "
+                "%.1e; Pi", t_dyn, cpu_dyn, o.parametric_period_s, o.window_s, o.n_steps, o.n_rhs, o.lam_max_h,
+                o.repeat_rel);
         for (int j = 0; j < c->n_stages; j++) fprintf(out, " %.6f", o.pi_max[j]);
         fprintf(out, ")\n");
         fprintf(out, "  dynamic ARKODE shooting %8.3f s  (%.3f s CPU; rtol %.1g, %d window(s) of %.4g s, %ld steps, "

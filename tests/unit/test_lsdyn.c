@@ -622,6 +622,100 @@ START_TEST(test_reachable_and_unum)
 }
 END_TEST
 
+/* The two bases of the analysis (at the step and at twice it) on two threads
+** give the same results, bit for bit, as one after the other. */
+START_TEST(test_threaded_bases_bit_identical)
+{
+    gq_case c;
+    gq_ls_dynamic_cfg cfg;
+    tv_case(&c, &cfg);
+    gq_model *m = build(&c);
+    cfg.intervals = 1;
+    cfg.interval_max_eval = 12;
+    cfg.estimate_unum = 1;
+    gq_results *r[2];
+    for (int k = 0; k < 2; k++) {
+        cfg.serial_bases = k;
+        r[k] = gq_results_alloc();
+        gq_error err;
+        gq_error_clear(&err);
+        int rc = gq_analysis_loadshare_dynamic.run(&c, m, &cfg, r[k], &err);
+        ck_assert_msg(rc == GQ_OK, "run: %s", err.msg);
+    }
+    ck_assert_int_eq(r[0]->n, r[1]->n);
+    int nnum = 0;
+    for (int a = 0; a < r[0]->n; a++) {
+        const gq_value *x = &r[0]->v[a], *y = gq_results_get(r[1], x->key);
+        ck_assert_msg(y != NULL, "%s missing", x->key);
+        if (!x->data) continue;
+        ck_assert_int_eq(x->nrow * x->ncol, y->nrow * y->ncol);
+        ck_assert_msg(memcmp(x->data, y->data, sizeof(double) * (size_t)(x->nrow * x->ncol)) == 0,
+                      "%s differs between threaded and serial bases", x->key);
+        nnum++;
+    }
+    ck_assert(nnum > 20);
+    ck_assert(res_scalar(r[0], "loadshare_dynamic.s1_max.u_num") > 0);
+    gq_results_free(r[0]);
+    gq_results_free(r[1]);
+    gq_model_free(m);
+}
+END_TEST
+
+/* A step spanning two output samples (floquet_samples_per_step = 2, the
+** records between the steps by cubic Hermite): RK4's order 4 observed
+** against a 16x finer step (the error at the step and at half of it), and
+** the coefficients within the u_num the analysis publishes for that step. */
+START_TEST(test_long_step_order)
+{
+    gq_case c;
+    gq_ls_dynamic_cfg cfg;
+    tv_case(&c, &cfg);
+    gq_model *m = build(&c);
+    cfg.samples_per_cycle = 128;   /* |lambda|_max dt about 0.34 */
+    gq_ls_dynamic_out o[4];
+    /* steps: 2 dt (Hermite between), dt, dt / 2, dt / 8 (the reference) */
+    const int sps[4] = {2, 1, 1, 1}, sub[4] = {1, 1, 2, 8};
+    for (int k = 0; k < 4; k++) {
+        cfg.samples_per_step = sps[k];
+        cfg.substeps = sub[k];
+        run(&c, m, &cfg, &o[k]);
+        ck_assert_int_eq(o[k].floquet, 1);
+        ck_assert_int_eq(o[k].nt, o[0].nt);
+    }
+    const ls_basis *b0 = o[0].basis;
+    ck_assert_int_eq(b0->samples_per_step, 2);
+    ck_assert_msg(o[0].lam_max_h > 0.5 && o[0].lam_max_h < 1.0, "|lambda|h %g", o[0].lam_max_h);
+    const ls_basis *b1 = o[1].basis;
+    ck_assert(fabs(b0->h_s - 2 * b1->h_s) < 1e-12 * b0->h_s);
+    double e2 = max_diff(&o[0], &o[3]), e1 = max_diff(&o[1], &o[3]), eh = max_diff(&o[2], &o[3]);
+    ck_assert_msg(max_dev(&o[3]) > 1e-3, "the case must share unevenly: %g", max_dev(&o[3]));
+    ck_assert_msg(e2 > 0 && e1 > 0 && eh > 0, "errors %g %g %g", e2, e1, eh);
+    ck_assert_msg(e2 / e1 > 6 && e1 / eh > 8, "order: errors %g (2 dt), %g (dt), %g (dt / 2)", e2, e1, eh);
+    /* the force records too (every sample, Hermite ones included) */
+    double fbig = 0, d2 = 0, d1 = 0;
+    for (size_t a = 0; a < (size_t)o[0].nt * o[0].n_mesh; a++) {
+        fbig = fmax(fbig, fabs(o[3].F_N[a]));
+        d2 = fmax(d2, fabs(o[0].F_N[a] - o[3].F_N[a]));
+        d1 = fmax(d1, fabs(o[1].F_N[a] - o[3].F_N[a]));
+    }
+    ck_assert_msg(d2 / d1 > 6, "force records: %g (2 dt) vs %g (dt) of %g", d2, d1, fbig);
+    for (int k = 0; k < 4; k++) gq_ls_dynamic_out_clear(&o[k]);
+    /* u_num at the long step covers its error */
+    cfg.samples_per_step = 2;
+    cfg.substeps = 1;
+    cfg.estimate_unum = 1;
+    gq_results *res = gq_results_alloc();
+    gq_error err;
+    gq_error_clear(&err);
+    int rc = gq_analysis_loadshare_dynamic.run(&c, m, &cfg, res, &err);
+    ck_assert_msg(rc == GQ_OK, "run: %s", err.msg);
+    double u = res_scalar(res, "loadshare_dynamic.s1_max.u_num");
+    ck_assert_msg(u >= e2, "u_num %g below the error %g", u, e2);
+    gq_results_free(res);
+    gq_model_free(m);
+}
+END_TEST
+
 Suite *suite_lsdyn(void)
 {
     Suite *s = suite_create("lsdyn");
@@ -648,6 +742,8 @@ Suite *suite_lsdyn(void)
     tcase_add_test(tc, test_floquet_vs_arkode);
     tcase_add_test(tc, test_superposition);
     tcase_add_test(tc, test_reachable_and_unum);
+    tcase_add_test(tc, test_threaded_bases_bit_identical);
+    tcase_add_test(tc, test_long_step_order);
     suite_add_tcase(s, tc);
     return s;
 }
