@@ -99,6 +99,12 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
                         gq_error *err);
 void gq_ls_floquet_free(ls_basis *b);
 
+/* A large array that is written in full before it is read (no zeroing): 2 MB
+** aligned and, where the kernel offers it, backed by transparent huge pages
+** (one page fault per 2 MB instead of per 4 kB); below 4 MB plain malloc.
+** Freed by free(); NULL for 0 bytes or when out of memory. */
+void *gq_ls_alloc_large(size_t bytes);
+
 /* Mesh forces F[p * n_mesh + e], p = 0..nt-1 (time p dt, over as many
 ** parametric periods as nt asks) for the source phases phase_rad[nsrc] and
 ** the input torque torque_factor x the basis torque. */

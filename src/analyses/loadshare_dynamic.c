@@ -1318,7 +1318,7 @@ static int dyn_eval_init(dyn_eval *v, const gq_model *m, const gq_ls_dynamic_out
             }
     v->cstart[ng] = (long)n;
     v->ncand = (long)n;
-    v->cd = gq_calloc(n * v->cw + 1, sizeof(double));
+    v->cd = gq_ls_alloc_large((n * v->cw + 1) * sizeof(double));   /* written in full below */
     v->fv = gq_calloc(n + 1, sizeof(double));
     v->ra = gq_calloc(n + 2, sizeof(long));
     v->rm = gq_calloc(n + 1, sizeof(int));

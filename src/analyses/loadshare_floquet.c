@@ -56,6 +56,7 @@
 ** sec. 3.3.
 */
 #include <lapacke.h>
+#include <sys/mman.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -88,8 +89,16 @@ typedef struct blk {
 /* The accelerations Acc (n x nc) of y' = A(t) y + f(t) for every column (the
 ** displacement half of y' is the rate half of y: the stepper uses it directly).
 ** same_t: t is the time of the call before (RK4's two mid-step stages): the
-** error phasors and the turning supports' angles are kept. (Tiling the
-** columns for L1 was measured slower.) */
+** error phasors and the turning supports' angles are kept. The columns in
+** chunks of BLK_W (nc a multiple of it: the blocks are padded with zero
+** columns), each chunk's sums in vector registers; every column's arithmetic
+** is that of the plain loops, term by term in the same order. */
+enum { BLK_W = 8 };
+typedef double blk_v __attribute__((vector_size(BLK_W * sizeof(double))));
+typedef double blk_vu __attribute__((vector_size(BLK_W * sizeof(double)), aligned(sizeof(double)), may_alias));
+#define vld(p) (*(const blk_vu *)(p))
+#define vst(p, v) (*(blk_vu *)(p) = (v))
+
 GQ_HOT static void blk_rhs(blk *b, double t, int same_t, const double *kv, const double *Y, double *Acc)
 {
     const dyn *d = b->d;
@@ -105,48 +114,59 @@ GQ_HOT static void blk_rhs(blk *b, double t, int same_t, const double *kv, const
             if (dk != 0 || dc != 0) { b->rc[2 * a] = cos(2.0 * rt * t); b->rc[2 * a + 1] = sin(2.0 * rt * t); }
         }
     }
-    {
-        const int c0 = 0, c1 = nc;
-        for (int r = 0; r < n; r++) {
-            double *acc = Acc + (size_t)r * nc;
-            for (int c = c0; c < c1; c++) acc[c] = 0;
-            for (int a = d->rp[r]; a < d->rp[r + 1]; a++) {
-                const double *yr = Y + (size_t)d->ci[a] * nc, v = d->cv[a];
-#pragma omp simd
-                for (int c = c0; c < c1; c++) acc[c] -= v * yr[c];
-            }
+    /* the forcing of the error groups on each mesh: k Delta + c Delta' (eq. 26), per column */
+    double *fe = b->f;   /* nm x nc: the error terms of each mesh at the columns (0 elsewhere) */
+    for (int e = 0; e < d->nm; e++) {
+        double k = kv[e], cm = d->cm[e];
+        for (int g = 0; g < b->ng; g++) {
+            if (b->g[g].src == LS_GROUP_TORQUE) continue;
+            double complex z = b->g[g].D[e] * b->ph[g], zd = I * b->g[g].nu * d->w_in * z;
+            int c = b->gcol[g];
+            fe[(size_t)e * nc + c] = k * creal(z) + cm * creal(zd);
+            fe[(size_t)e * nc + c + 1] = k * cimag(z) + cm * cimag(zd);
         }
+    }
+    const blk_v zero = {0};
+    /* the constant part, row by row, two chunks at a time (independent sums) */
+    for (int c0 = 0; c0 < nc; c0 += 2 * BLK_W) {
+        if (c0 + BLK_W < nc)
+            for (int r = 0; r < n; r++) {
+                blk_v x = zero, x2 = zero;
+                for (int a = d->rp[r]; a < d->rp[r + 1]; a++) {
+                    const double *y = Y + (size_t)d->ci[a] * nc + c0;
+                    x -= d->cv[a] * vld(y);
+                    x2 -= d->cv[a] * vld(y + BLK_W);
+                }
+                vst(Acc + (size_t)r * nc + c0, x);
+                vst(Acc + (size_t)r * nc + c0 + BLK_W, x2);
+            }
+        else
+            for (int r = 0; r < n; r++) {
+                blk_v x = zero;
+                for (int a = d->rp[r]; a < d->rp[r + 1]; a++) x -= d->cv[a] * vld(Y + (size_t)d->ci[a] * nc + c0);
+                vst(Acc + (size_t)r * nc + c0, x);
+            }
+    }
+    for (int c0 = 0; c0 < nc; c0 += BLK_W) {
         for (int g = 0; g < b->ng; g++)
-            if (b->g[g].src == LS_GROUP_TORQUE && b->gcol[g] >= c0 && b->gcol[g] < c1)
+            if (b->g[g].src == LS_GROUP_TORQUE && b->gcol[g] >= c0 && b->gcol[g] < c0 + BLK_W)
                 for (int r = 0; r < n; r++)
                     if (d->Fm[r] != 0) Acc[(size_t)r * nc + b->gcol[g]] += d->Fm[r];
-        double *s = b->s, *sv = b->sv, *f = b->f;
         for (int e = 0; e < d->nm; e++) {
             const gq_mesh *ms = &d->m->mesh[e];
             double k = kv[e], cm = d->cm[e];
-            for (int c = c0; c < c1; c++) s[c] = sv[c] = 0;
+            blk_v sq = zero, sr = zero;
             for (int a = 0; a < ms->nnz; a++) {
-                const double *q = Y + (size_t)ms->idx[a] * nc, *v = Y + (size_t)(n + ms->idx[a]) * nc;
                 double cf = ms->coef[a];
-#pragma omp simd
-                for (int c = c0; c < c1; c++) { s[c] += cf * q[c]; sv[c] += cf * v[c]; }
+                sq += cf * vld(Y + (size_t)ms->idx[a] * nc + c0);
+                sr += cf * vld(Y + (size_t)(n + ms->idx[a]) * nc + c0);
             }
-#pragma omp simd
-            for (int c = c0; c < c1; c++) f[c] = -k * s[c] - cm * sv[c];
-            /* the errors: k Delta + c Delta' (eq. 26) */
-            for (int g = 0; g < b->ng; g++) {
-                if (b->g[g].src == LS_GROUP_TORQUE) continue;
-                int c = b->gcol[g];
-                if (c + 1 < c0 || c >= c1) continue;
-                double complex z = b->g[g].D[e] * b->ph[g], zd = I * b->g[g].nu * d->w_in * z;
-                if (c >= c0) f[c] += k * creal(z) + cm * creal(zd);
-                if (c + 1 < c1) f[c + 1] += k * cimag(z) + cm * cimag(zd);
-            }
+            blk_v f = -k * sq - cm * sr;
+            if (c0 + BLK_W > b->c0) f += vld(fe + (size_t)e * nc + c0);   /* 0 but at the forced columns */
             for (int a = 0; a < ms->nnz; a++) {
                 double w = d->minv[ms->idx[a]] * ms->coef[a];
-                double *acc = Acc + (size_t)ms->idx[a] * nc;
-#pragma omp simd
-                for (int c = c0; c < c1; c++) acc[c] += w * f[c];
+                double *acc = Acc + (size_t)ms->idx[a] * nc + c0;
+                vst(acc, vld(acc) + w * f);
             }
         }
         /* supports turning relative to the carrier: K(t), C(t) of loadshare_dyn.h */
@@ -158,15 +178,12 @@ GQ_HOT static void blk_rhs(blk *b, double t, int same_t, const double *kv, const
             double kxx = kb + dk * c2, kxy = dk * s2, kyy = kb - dk * c2;
             double cxx = cb + dc * c2, cxy = dc * s2, cyy = cb - dc * c2;
             double mx = d->minv[r->ix], my = d->minv[r->ix + 1];
-            const double *qx = Y + (size_t)r->ix * nc, *qy = qx + nc;
-            const double *vx = Y + (size_t)(n + r->ix) * nc, *vy = vx + nc;
-            double *ax = Acc + (size_t)r->ix * nc, *ay = ax + nc;
-#pragma omp simd
-            for (int c = c0; c < c1; c++) {
-                double ux = vx[c] + rt * qy[c], uy = vy[c] - rt * qx[c];
-                ax[c] -= mx * (kxx * qx[c] + kxy * qy[c] + cxx * ux + cxy * uy);
-                ay[c] -= my * (kxy * qx[c] + kyy * qy[c] + cxy * ux + cyy * uy);
-            }
+            blk_v qx = vld(Y + (size_t)r->ix * nc + c0), qy = vld(Y + (size_t)(r->ix + 1) * nc + c0);
+            blk_v vx = vld(Y + (size_t)(n + r->ix) * nc + c0), vy = vld(Y + (size_t)(n + r->ix + 1) * nc + c0);
+            double *ax = Acc + (size_t)r->ix * nc + c0, *ay = ax + nc;
+            blk_v ux = vx + rt * qy, uy = vy - rt * qx;
+            vst(ax, vld(ax) - mx * (kxx * qx + kxy * qy + cxx * ux + cxy * uy));
+            vst(ay, vld(ay) - my * (kxy * qx + kyy * qy + cxy * ux + cyy * uy));
         }
     }
 }
@@ -216,6 +233,18 @@ static void mesh_k_step(const dyn *d, double t, double h, double *kq)
         kq[3 * e + 1] = c0 - 0.5 * c2;
         kq[3 * e + 2] = c0 + c1 + c2;
     }
+}
+
+void *gq_ls_alloc_large(size_t bytes)
+{
+    void *p = NULL;
+    if (bytes == 0) return NULL;
+    if (bytes < ((size_t)4 << 20)) return malloc(bytes);
+    if (posix_memalign(&p, (size_t)2 << 20, bytes) != 0) return NULL;
+#ifdef MADV_HUGEPAGE
+    madvise(p, bytes, MADV_HUGEPAGE);
+#endif
+    return p;
 }
 
 void gq_ls_floquet_free(ls_basis *b)
@@ -416,16 +445,17 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
     if ((rc = make_groups(d, e, k, b))) goto nomem;
     int ng = b->ng, nf = 1 + 2 * (ng - 1);      /* forced columns */
     int *gcol1 = gq_calloc((size_t)ng, sizeof(int)), *gcol2 = gq_calloc((size_t)ng, sizeof(int));
-    int nc1 = n2 + nf, nc2 = nf;
+    /* the blocks padded with zero columns to whole chunks of blk_rhs */
+    int nc1 = (n2 + nf + BLK_W - 1) / BLK_W * BLK_W, nc2 = (nf + BLK_W - 1) / BLK_W * BLK_W;
     size_t N1 = (size_t)n2 * nc1;
     Y = gq_calloc(N1, sizeof(double));
     long nstep = np / stride / sps * sub;
     kq = gq_calloc(3 * (size_t)nm * nstep, sizeof(double));
     kv = gq_calloc((size_t)nm, sizeof(double));
     wk = gq_calloc(7 * N1 / 2 + 1, sizeof(double));
-    s = gq_calloc(3 * (size_t)nc1, sizeof(double));
+    s = gq_calloc(3 * (size_t)nc1 + (size_t)nm * nc1, sizeof(double));
     b->mu = gq_calloc((size_t)ng, sizeof(double complex));
-    b->P = gq_calloc((size_t)ng * (np / stride) * nm, sizeof(double complex));
+    b->P = gq_ls_alloc_large((size_t)ng * (np / stride) * nm * sizeof(double complex));
     Z = gq_calloc((size_t)n2 * n2, sizeof(double complex));
     Zr = gq_calloc((size_t)n2, sizeof(double complex));
     ipiv = gq_calloc((size_t)n2, sizeof(lapack_int));
@@ -444,7 +474,7 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
     }
     /* pass 1: Phi (identity start) and the forced columns from rest */
     for (int r = 0; r < n2; r++) Y[(size_t)r * nc1 + r] = 1.0;
-    blk b1 = {d, n, nc1, n2, ng, b->g, gcol1, s, s + nc1, s + 2 * nc1, ph, {0}};
+    blk b1 = {d, n, nc1, n2, ng, b->g, gcol1, s, s + nc1, s + 3 * nc1, ph, {0}};
     mesh_k_table(d, nstep, b->dt_s * stride * sps / sub, kq);
     blk_march(&b1, np, sub, sps, stride, b->dt_s, Y, wk, kq, kv, sign, NULL, 0, NULL, NULL);
     /* periodic initial states: (mu I - Phi) Y0 = Yp(Tp) */
@@ -472,7 +502,8 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
     if (!rc) {
         /* pass 2: the steady states over [0, Tp], recorded */
         memcpy(Yst, Y0, sizeof(double) * (size_t)n2 * nc2);
-        blk b2 = {d, n, nc2, 0, ng, b->g, gcol2, s, s + nc2, s + 2 * nc2, ph, {0}};
+        memset(s, 0, sizeof(double) * (3 * (size_t)nc1 + (size_t)nm * nc1));
+        blk b2 = {d, n, nc2, 0, ng, b->g, gcol2, s, s + nc2, s + 3 * nc2, ph, {0}};
         blk_march(&b2, np, sub, sps, stride, b->dt_s, Yst, wk, kq, kv, sign, b->P, ng, S0, S0 + 2 * (size_t)nm * nc2);
         /* the Floquet condition after pass 2: Y(Tp) = mu Y(0) */
         double dmax = 0, ymax = 0;
@@ -486,7 +517,7 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
         b->periodic_rel = ymax > 0 ? dmax / ymax : 0;
         b->n_steps = 2 * (np / stride / sps) * sub;
         b->n_rhs = 4 * b->n_steps;
-        b->n_cols = nc1 + nc2;
+        b->n_cols = n2 + 2 * nf;   /* the columns that carry the analysis (the padding left out) */
     }
     free(gcol1); free(gcol2);
     goto out;
