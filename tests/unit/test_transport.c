@@ -534,6 +534,114 @@ START_TEST(test_sweep_lti_vs_arkode)
 }
 END_TEST
 
+/* The plain reduction the sweep's reduce() must equal: every sample, and the
+** extremum of the cubic Hermite interpolant wherever v changes sign (the one
+** root in (0, 1) of its derivative), into per-bin min/max and the peak. */
+static void plain_note(int n, int nbins, double t_end, double *mn, double *mx, double *pk, double *pt, int i,
+                       double t, double x)
+{
+    int b = (int)(t / t_end * nbins);
+    b = b < 0 ? 0 : b >= nbins ? nbins - 1 : b;
+    if (x < mn[i + b * n]) mn[i + b * n] = x;
+    if (x > mx[i + b * n]) mx[i + b * n] = x;
+    if (fabs(x) > pk[i]) { pk[i] = fabs(x); pt[i] = t; }
+}
+
+START_TEST(test_sweep_reduction_plain)
+{
+    /* The 3-DOF chain through its resonances: gq_sweep_run_lti's pruned,
+    ** vectorised reduction gives the peaks, peak times and bins of the plain
+    ** loop above on the same LTI samples; an output selection
+    ** (gq_lti_select) gives the same peaks for the coordinates it keeps. */
+    enum { N = 3, NB = 40 };
+    double M[9], K[9], r[N] = { 1, 1, 1 };
+    chain3(M, K);
+    gq_sweep_profile p;
+    short_profile(&p, GQ_SWEEP_ACCEL, GQ_G0, 10.0, 320.0);
+    gq_error err;
+    ck_assert_int_eq(gq_sweep_profile_init(&p, &err), GQ_OK);
+    gq_damping d = modal_damping(0.02);
+    gq_sweep_grid *g = NULL;
+    ck_assert_int_eq(gq_sweep_grid_build(&p, 16.0, &g, &err), GQ_OK);
+    gq_lti *s = gq_lti_alloc(N, M, K, &d, r, &err);
+    ck_assert_ptr_nonnull(s);
+    gq_sweep_out *o = gq_sweep_out_alloc(N, NB, p.t_end_s, &err);
+    ck_assert_int_eq(gq_sweep_run_lti(&p, g, s, o, &err), GQ_OK);
+    /* the plain loop */
+    double mn[N * NB], mx[N * NB], pk[N] = { 0 }, pt[N] = { 0 }, xl[N] = { 0 }, vl[N] = { 0 }, tl = 0.0;
+    for (int e = 0; e < N * NB; e++) { mn[e] = HUGE_VAL; mx[e] = -HUGE_VAL; }
+    for (int i = 0; i < N; i++) plain_note(N, NB, p.t_end_s, mn, mx, pk, pt, i, 0.0, 0.0);
+    ck_assert_int_eq(gq_lti_reset(s, NULL, NULL, &err), GQ_OK);
+    long nref = 0, nrefined = 0;
+    for (int ib = 0; ib < g->nblocks; ib++) {
+        const gq_sweep_block *b = &g->b[ib];
+        int ns = b->nsteps;
+        double *a = malloc((size_t)(ns + 1) * sizeof *a), *da = malloc((size_t)(ns + 1) * sizeof *da);
+        double *X = malloc((size_t)N * ns * sizeof *X), *V = malloc((size_t)N * ns * sizeof *V);
+        for (int k = 0; k <= ns; k++)
+            a[k] = gq_sweep_accel_seg(&p, b->seg, k == ns ? b->t1_s : b->t0_s + k * b->h_s, &da[k]);
+        ck_assert_int_eq(gq_lti_set_step(s, b->h_s, &err), GQ_OK);
+        ck_assert_int_eq(gq_lti_run(s, ns, a, da, X, V, &err), GQ_OK);
+        for (int k = 0; k < ns; k++) {
+            double t = k == ns - 1 ? b->t1_s : b->t0_s + (k + 1) * b->h_s, h = t - tl;
+            for (int i = 0; i < N; i++) {
+                double x0 = xl[i], v0 = vl[i], x1 = X[k * N + i], v1 = V[k * N + i];
+                if (v0 * v1 < 0.0) { /* p'(s) = 0: A s^2 + B s + C, one root in (0, 1) */
+                    double A = 6 * x0 + 3 * h * v0 - 6 * x1 + 3 * h * v1, B = -6 * x0 - 4 * h * v0 + 6 * x1 - 2 * h * v1,
+                           C = h * v0, sr = -1.0;
+                    if (fabs(A) < 1e-14 * (fabs(B) + fabs(C))) sr = -C / B;
+                    else {
+                        double dsc = sqrt(fmax(B * B - 4 * A * C, 0.0));
+                        double r1 = (-B + dsc) / (2 * A), r2 = (-B - dsc) / (2 * A);
+                        sr = (r1 > 0 && r1 < 1) ? r1 : r2;
+                    }
+                    if (sr > 0.0 && sr < 1.0) {
+                        double s2 = sr * sr, s3 = s2 * sr;
+                        double xe = (2 * s3 - 3 * s2 + 1) * x0 + (s3 - 2 * s2 + sr) * h * v0 + (-2 * s3 + 3 * s2) * x1 +
+                                    (s3 - s2) * h * v1;
+                        plain_note(N, NB, p.t_end_s, mn, mx, pk, pt, i, tl + sr * h, xe);
+                        nrefined++;
+                    }
+                }
+                plain_note(N, NB, p.t_end_s, mn, mx, pk, pt, i, t, x1);
+                xl[i] = x1;
+                vl[i] = v1;
+            }
+            tl = t;
+            nref++;
+        }
+        free(a); free(da); free(X); free(V);
+    }
+    ck_assert_int_eq(o->nsamples, nref);
+    ck_assert_int_gt(nrefined, 100); /* the sweep refines many sign changes */
+    for (int i = 0; i < N; i++) {
+        ck_assert_double_gt(pk[i], 0.0);
+        ck_assert_double_le(fabs(o->peak_m[i] - pk[i]), 1e-12 * pk[i]);
+        ck_assert_double_le(fabs(o->peak_t_s[i] - pt[i]), 1e-9 * p.t_end_s);
+        for (int bb = 0; bb < NB; bb++) {
+            ck_assert_double_le(fabs(o->bin_min[i + bb * N] - mn[i + bb * N]), 1e-12 * pk[i]);
+            ck_assert_double_le(fabs(o->bin_max[i + bb * N] - mx[i + bb * N]), 1e-12 * pk[i]);
+        }
+    }
+    /* selection: coordinates 2 and 0 */
+    int idx[2] = { 2, 0 };
+    gq_sweep_out *os = gq_sweep_out_alloc(2, NB, p.t_end_s, &err);
+    ck_assert_int_eq(gq_lti_select(s, 2, idx, &err), GQ_OK);
+    ck_assert_int_eq(gq_sweep_run_lti(&p, g, s, os, &err), GQ_OK);
+    for (int k = 0; k < 2; k++) {
+        ck_assert_double_le(fabs(os->peak_m[k] - o->peak_m[idx[k]]), 1e-13 * o->peak_m[idx[k]]);
+        ck_assert_double_eq(os->peak_t_s[k], o->peak_t_s[idx[k]]);
+    }
+    /* a selection cannot keep block states (they are whole states) */
+    ck_assert_int_eq(gq_sweep_out_keep_blocks(os, g->nblocks, &err), GQ_OK);
+    ck_assert_int_eq(gq_sweep_run_lti(&p, g, s, os, &err), GQ_EINTERNAL);
+    gq_sweep_out_free(os);
+    gq_sweep_out_free(o);
+    gq_lti_free(s);
+    gq_sweep_grid_free(g);
+}
+END_TEST
+
 START_TEST(test_sweep_windows)
 {
     /* The windowed cross-check on the 3-DOF chain: both solvers restart from
@@ -839,6 +947,98 @@ START_TEST(test_sweep_running_model_lp3)
 }
 END_TEST
 
+/* max_i |a_i - b_i| / max_i |b_i| over n entries */
+static double rel_maxdiff(const double *a, const double *b, int n)
+{
+    double d = 0.0, s = 0.0;
+    for (int i = 0; i < n; i++) {
+        d = fmax(d, fabs(a[i] - b[i]));
+        s = fmax(s, fabs(b[i]));
+    }
+    return s > 0.0 ? d / s : d;
+}
+
+/* The packed block-sparse right-hand side of the ARKODE path (4 and 8 rows
+** per block, and the solver's own choice) against the dense reference
+** -M^-1 [K C] y - r a (dgemv) at random states: equal to round-off, the
+** rates half equal to v exactly. Systems: a 5-DOF chain with a full mass
+** matrix (n not a multiple of 4: a partial block; M not diagonal: B dense),
+** and Lin & Parker N = 3 (18 DOF, sparse K) at rest and as the running
+** model (the mesh terms one by one, rotating r) with the carrier turning
+** at 200 rad/s, at a time where r differs from its value at t = 0. A wrong column, block or chunk gives
+** an O(1) difference. */
+START_TEST(test_sweep_arkode_rhs_packed)
+{
+    gq_error err;
+    gq_sweep_profile p;
+    short_profile(&p, GQ_SWEEP_DISPLACEMENT, 1e-4, 20.0, 200.0);
+    ck_assert_int_eq(gq_sweep_profile_init(&p, &err), GQ_OK);
+    double y[128], f0[128], f1[128];
+    unsigned long long s = 12345;
+    for (int i = 0; i < 128; i++) { /* deterministic pseudo-random state in [-1, 1) */
+        s = s * 6364136223846793005ULL + 1442695040888963407ULL;
+        y[i] = (double)(s >> 11) / 9007199254740992.0 * 2.0 - 1.0;
+    }
+    /* 5-DOF chain, full (consistent-like) mass matrix */
+    enum { N5 = 5 };
+    double M[N5 * N5] = { 0 }, K[N5 * N5] = { 0 }, C[N5 * N5], r[N5];
+    for (int i = 0; i < N5; i++) {
+        M[i + i * N5] = 2.0 + i;
+        if (i + 1 < N5) M[i + (i + 1) * N5] = M[i + 1 + i * N5] = 0.3;
+        K[i + i * N5] = 2e6;
+        if (i + 1 < N5) K[i + (i + 1) * N5] = K[i + 1 + i * N5] = -1e6;
+        r[i] = 1.0;
+    }
+    gq_damping d = modal_damping(0.02);
+    ck_assert_int_eq(gq_damping_matrix(&d, N5, M, K, C, &err), GQ_OK);
+    gq_sweep_sys chain = { N5, M, C, K, r, GQ_DIR_Y, 0, NULL, NULL, 1e-8, 1e-14 };
+    ck_assert_int_eq(gq_sweep_arkode_rhs(&p, &chain, 0, 0.37, y, f0, 0, &err), GQ_OK);
+    static const int rbs[] = { -1, 4, 8 };
+    for (int k = 0; k < 3; k++) {
+        ck_assert_int_eq(gq_sweep_arkode_rhs(&p, &chain, 0, 0.37, y, f1, rbs[k], &err), GQ_OK);
+        ck_assert_mem_eq(f1, y + N5, N5 * sizeof *f1);
+        ck_assert_double_lt(rel_maxdiff(f1 + N5, f0 + N5, N5), 1e-13);
+    }
+    /* Lin & Parker N = 3, at rest and running */
+    gq_ini *ini = NULL;
+    gq_case *c = NULL;
+    gq_model *m = NULL;
+    lp3_load(NULL, &ini, &c, &m);
+    int n = m->ndof;
+    ck_assert_int_le(2 * n, 128);
+    double *Kl = malloc(n * n * sizeof *Kl), *Cl = malloc(n * n * sizeof *Cl), rl[64];
+    gq_model_stiffness(m, Kl);
+    ck_assert_int_eq(gq_damping_matrix(&c->damping, n, m->M, Kl, Cl, &err), GQ_OK);
+    ck_assert_int_eq(gq_base_influence(c, m, GQ_DIR_Y, rl, &err), GQ_OK);
+    gq_sweep_sys rest = { n, m->M, Cl, Kl, rl, GQ_DIR_Y, 0, m, c, 1e-8, 1e-14 };
+    gq_sweep_sys run = rest;
+    run.running = 1;
+    m->omega_c_rad_s[0] = 200.0; /* a turning carrier (LP 1999 has it at rest): r(t) rotates */
+    const gq_sweep_sys *systems[2] = { &rest, &run };
+    for (int q = 0; q < 2; q++) {
+        for (int i = 0; i < n; i++) y[i] *= 1e-5; /* displacements of the order of the mesh deflections */
+        ck_assert_msg(gq_sweep_arkode_rhs(&p, systems[q], 0, 0.0123, y, f0, 0, &err) == GQ_OK, "%s", err.msg);
+        for (int k = 0; k < 3; k++) {
+            ck_assert_int_eq(gq_sweep_arkode_rhs(&p, systems[q], 0, 0.0123, y, f1, rbs[k], &err), GQ_OK);
+            ck_assert_mem_eq(f1, y + n, n * sizeof *f1);
+            ck_assert_double_lt(rel_maxdiff(f1 + n, f0 + n, n), 1e-13);
+        }
+    }
+    /* the running model differs from the model at rest here (the branch is exercised) */
+    double f2[128];
+    ck_assert_int_eq(gq_sweep_arkode_rhs(&p, &rest, 0, 0.0123, y, f2, -1, &err), GQ_OK);
+    ck_assert_double_gt(rel_maxdiff(f1 + n, f2 + n, n), 1e-9);
+    /* bad arguments */
+    ck_assert_int_eq(gq_sweep_arkode_rhs(&p, &rest, 1, 0.0, y, f1, -1, &err), GQ_EINPUT);
+    ck_assert_int_eq(gq_sweep_arkode_rhs(&p, &rest, 0, 0.0, y, f1, 5, &err), GQ_EINPUT);
+    free(Kl);
+    free(Cl);
+    gq_model_free(m);
+    gq_case_free(c);
+    gq_ini_free(ini);
+}
+END_TEST
+
 START_TEST(test_random_analysis_lp3)
 {
     /* eq. 23 on LP N = 3: FRF direct = modal, input 19.3 g rms, Welch RMS of
@@ -923,12 +1123,14 @@ Suite *suite_transport(void)
     tcase_add_test(tc, test_sweep_sdof_quasistatic);
     tcase_add_test(tc, test_sweep_lti_vs_arkode);
     tcase_add_test(tc, test_sweep_windows);
+    tcase_add_test(tc, test_sweep_reduction_plain);
     suite_add_tcase(s, tc);
     tc = tcase_create("model");
     tcase_set_timeout(tc, 60);
     tcase_add_test(tc, test_base_influence_rigid);
     tcase_add_test(tc, test_sweep_analysis_lp3);
     tcase_add_test(tc, test_sweep_running_model_lp3);
+    tcase_add_test(tc, test_sweep_arkode_rhs_packed);
     tcase_add_test(tc, test_random_analysis_lp3);
     suite_add_tcase(s, tc);
     return s;
