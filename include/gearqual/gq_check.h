@@ -74,7 +74,8 @@ typedef struct gq_check {
     int verdict;                /* GQ_VERDICT_* */
     char note[512];             /* pairing, reason of an error, ... */
     int has_reachable;          /* 1 when the quantity has a reachable set */
-    double reachable[2];        /* [lo, hi] of Q_reachable */
+    double reachable[2];        /* [lo, hi] of Q_reachable (the hull of its rows) */
+    int reachable_parts;        /* disjoint intervals of Q_reachable (a union over support readings); 0 read as 1 */
     int line;                   /* line in expected.ini */
     char finding[32];           /* id of the open finding a failed check belongs to (gq_review.h), or "" */
     /* mac and subspace checks: MAC of each reference shape (row 0: shape or

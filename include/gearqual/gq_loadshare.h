@@ -173,8 +173,17 @@ void gq_errors_phase_text(const gq_err_source *src, int n, const double *phase_r
 **             mesh stiffness): the members sit at their nominal
 **             centres and only the errors and the meshes decide the sharing;
 **   FLOATING  the case's stiffnesses, less the lateral bearings of the members
-**             in the floating mask (a floating sun, ring or carrier). */
-enum { GQ_LS_SUPPORTS_MODEL = 0, GQ_LS_SUPPORTS_RIGID = 1, GQ_LS_SUPPORTS_FLOATING = 2 };
+**             in the floating mask (a floating sun, ring or carrier);
+**   ISOTROPIC the case's stiffnesses, but every central member's lateral
+**             bearing pair (k_x, k_y) replaced by kbar +/- a dk: the mean
+**             kbar = (k_x + k_y) / 2 (the trace of the support matrix, the
+**             support a turning frame sees on average) kept, the anisotropic
+**             half-difference dk = (k_x - k_y) / 2 scaled by a = anisotropy
+**             (0: isotropic, k_x = k_y = kbar; 1: the model); the dashpots
+**             follow from those stiffnesses (2 zeta sqrt(k m_eff)). Planet
+**             pins and torsional supports as in the model. */
+enum { GQ_LS_SUPPORTS_MODEL = 0, GQ_LS_SUPPORTS_RIGID = 1, GQ_LS_SUPPORTS_FLOATING = 2,
+       GQ_LS_SUPPORTS_ISOTROPIC = 3 };
 /* Floating mask: bit GQ_LS_FLOAT_BIT(j, member) for member GQ_MEMBER_SUN,
 ** GQ_MEMBER_RING or GQ_MEMBER_CARRIER of stage j (0-based). */
 #define GQ_LS_FLOAT_BIT(j, member) (1u << (4 * (j) + (member)))
@@ -184,6 +193,7 @@ typedef struct gq_ls_supports {
     int float_sun;      /* 1: drop every sun's lateral bearings (demonstration) */
     int reading;        /* GQ_LS_SUPPORTS_* (0: as in the model) */
     unsigned floating;  /* with FLOATING: the members whose lateral bearings are dropped */
+    double anisotropy;  /* with ISOTROPIC: the fraction a of the x/y half-difference kept (0: isotropic) */
 } gq_ls_supports;
 
 /* Parse a support reading: "model", "rigid" or "floating" (key `supports`
@@ -356,6 +366,8 @@ int gq_ls_torque_rewrite_ini(const char *text, double torque_Nm, const char *com
 
 /* ----------------------------------------------------- dynamic (eq. 32-37) */
 
+#define GQ_LS_DYN_MAX_READINGS 4
+
 typedef struct gq_ls_dynamic_cfg {
     gq_errors errors;
     double revs;                /* stage-1 carrier revolutions recorded after the transient */
@@ -389,6 +401,11 @@ typedef struct gq_ls_dynamic_cfg {
     int estimate_unum;          /* 1: also the basis at twice the step (u_num by step halving) */
     int intervals;              /* dynamic_intervals: reachable sets from the Floquet basis (default yes) */
     int interval_max_eval;      /* dynamic_interval_evals: evaluations per stage search (default 32) */
+    /* dynamic_reachable_supports: the support readings of the reachable set's
+    ** model class, the model's (always first: the analysis' own) then
+    ** ISOTROPIC ones with their anisotropy fraction; default the model alone */
+    int n_reach_supports;
+    gq_ls_supports reach_supports[GQ_LS_DYN_MAX_READINGS];
 } gq_ls_dynamic_cfg;
 
 enum { GQ_LS_SOLVER_FLOQUET = 0, GQ_LS_SOLVER_ARKODE = 1 };
@@ -411,6 +428,11 @@ void gq_ls_support_rotated(double kx, double ky, double phi_rad, double out[3]);
 ** f = -K(t) q - C(t) (v - rate J q). The dynamic analysis' right-hand side. */
 void gq_ls_support_force(double kx, double ky, double cx, double cy, double rate_rad_s, double t_s,
                          const double q_m[2], const double v_m_per_s[2], double f_N[2]);
+
+/* Key suffix of a reading of dynamic_reachable_supports in the per-reading
+** result keys (<q>_reachable_by_<suffix>): "model", "isotropic", "anisoNN"
+** (NN the percent of the x/y half-difference kept). */
+void gq_ls_dyn_reading_key(const gq_ls_supports *sup, char *buf, size_t n);
 
 /* Time series and coefficients of one dynamic run. */
 typedef struct gq_ls_dynamic_out {
@@ -439,7 +461,9 @@ typedef struct gq_ls_dynamic_out {
     int floquet;                /* 1: the Floquet solver ran (t0 = 0: no transient) */
     double lam_max_h;           /* Floquet: |lambda|_max of the mean system times the step */
     double parametric_period_s; /* period of the coefficients (meshes, anisotropic turning supports) */
-    void *basis;                /* Floquet: the superposition basis at the step and at twice it (private) */
+    void *basis;                /* Floquet: the superposition basis at the step, at twice it, then
+                                ** one at the step per further reading of reach_supports (private) */
+    int n_bases;                /* entries of basis */
 } gq_ls_dynamic_out;
 
 /* Integrate M q'' + (C + G) q' + (K_b(load sharing) + K_g(t) + K_w) q = F +

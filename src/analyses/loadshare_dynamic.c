@@ -135,8 +135,7 @@ void gq_ls_dynamic_out_clear(gq_ls_dynamic_out *o)
         free(o->conv[j]);
     }
     if (o->basis) {
-        gq_ls_floquet_free(&((ls_basis *)o->basis)[0]);
-        gq_ls_floquet_free(&((ls_basis *)o->basis)[1]);
+        for (int a = 0; a < o->n_bases; a++) gq_ls_floquet_free(&((ls_basis *)o->basis)[a]);
         free(o->basis);
     }
     memset(o, 0, sizeof *o);
@@ -366,6 +365,95 @@ static double envelope_repeat(const gq_model *m, const gq_ls_dynamic_out *o, con
     return dmax;
 }
 
+/* The supports of reading sup in the first-order system: K_b, C_b of the
+** load-sharing model into Kb, Cb (n x n, column-major; the supports in a
+** frame turning relative to the carrier taken out of them into d->rot, whose
+** springs are single-coordinate), and d->A, d->B (n x n, allocated by the
+** caller) and their row compression d->rp, d->ci, d->cv (allocated here).
+** Needs d->n, d->minv. GQ_ENOMEM on allocation failure. */
+static int dyn_supports(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cfg *cfg,
+                        const gq_ls_supports *sup, const gq_frac *car, double w_in, double scale,
+                        dyn *d, double *Kb, double *Cb)
+{
+    int n = d->n;
+    size_t nn = (size_t)n * n;
+    gq_ls_support_matrices(c, m, sup, cfg->support_zeta, Kb, Cb, NULL);
+    d->nrot = 0;
+    for (int j = 0; j < m->n_stages; j++) {
+        int base[3] = {gq_model_idx_sun(m, j), gq_model_idx_ring(m, j), gq_model_idx_carrier(m, j)};
+        for (int mem = 0; mem < 3; mem++) {
+            int fr = cfg->support_frame[j][mem];
+            gq_frac r = frame_rate(fr, j, car);
+            if (r.num == 0) continue;
+            int ix = base[mem];
+            rot_support *rs = &d->rot[d->nrot];
+            memset(rs, 0, sizeof *rs);
+            rs->ix = ix;
+            for (int dir = 0; dir < 2; dir++) {
+                size_t at = (size_t)(ix + dir) * (n + 1);
+                double kk = Kb[at], cd = Cb[at];
+                Kb[at] = 0;
+                Cb[at] = 0;
+                if (dir == 0) { rs->kx = kk; rs->cx = cd; } else { rs->ky = kk; rs->cy = cd; }
+            }
+            if (rs->kx == 0 && rs->ky == 0) continue;
+            rs->rate_rad_s = (double)r.num / (double)r.den * w_in;  /* rad/s: r rad per input rad */
+            rs->rate = r;
+            d->nrot++;
+        }
+    }
+    for (int r = 0; r < n; r++)
+        for (int cc = 0; cc < n; cc++) {
+            size_t at = r + (size_t)cc * n;  /* column-major model matrices */
+            d->A[(size_t)r * n + cc] = d->minv[r] * (Kb[at] + scale * scale * m->Kw[at]);
+            d->B[(size_t)r * n + cc] = d->minv[r] * (Cb[at] + scale * m->G[at]);
+        }
+    /* compress [A B] by rows */
+    int nz = 0;
+    for (size_t a = 0; a < nn; a++) nz += (d->A[a] != 0) + (d->B[a] != 0);
+    d->rp = gq_calloc((size_t)n + 1, sizeof(int));
+    d->ci = gq_calloc((size_t)(nz > 0 ? nz : 1), sizeof(int));
+    d->cv = gq_calloc((size_t)(nz > 0 ? nz : 1), sizeof(double));
+    if (!d->rp || !d->ci || !d->cv) return GQ_ENOMEM;
+    nz = 0;
+    for (int r = 0; r < n; r++) {
+        d->rp[r] = nz;
+        for (int cc = 0; cc < n; cc++) {
+            if (d->A[(size_t)r * n + cc] != 0) { d->ci[nz] = cc; d->cv[nz++] = d->A[(size_t)r * n + cc]; }
+            if (d->B[(size_t)r * n + cc] != 0) { d->ci[nz] = n + cc; d->cv[nz++] = d->B[(size_t)r * n + cc]; }
+        }
+    }
+    d->rp[n] = nz;
+    return GQ_OK;
+}
+
+/* The Floquet basis of a further support reading (the reachable set's model
+** class): the system of d with the supports of reading sup (the masses,
+** meshes, errors and forcing of d), over d's parametric period Tp and np
+** samples at the step of the analysis (one basis: the bound needs no u_num).
+** Tp is a whole multiple of this reading's own parametric period (an
+** isotropic turning support is constant), so the Floquet steady state over
+** it is exact. */
+static int dyn_reading_basis(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cfg *cfg,
+                             const gq_ls_supports *sup, const gq_frac *car, double w_in, double scale,
+                             const dyn *d, const gq_kinematics *k, const double *sign, double Tp_s, long np,
+                             int sub, ls_basis *b, gq_error *err)
+{
+    dyn di = *d;
+    size_t nn = (size_t)d->n * d->n;
+    di.rp = NULL; di.ci = NULL; di.cv = NULL;
+    di.A = gq_calloc(nn, sizeof(double));
+    di.B = gq_calloc(nn, sizeof(double));
+    double *Kb = gq_calloc(nn, sizeof(double)), *Cb = gq_calloc(nn, sizeof(double));
+    int rc = GQ_OK;
+    if (!di.A || !di.B || !Kb || !Cb || dyn_supports(c, m, cfg, sup, car, w_in, scale, &di, Kb, Cb))
+        rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
+    else
+        rc = gq_ls_floquet_basis(&di, &cfg->errors, k, sign, c->input_torque_Nm, Tp_s, np, sub, 1, b, err);
+    free(di.A); free(di.B); free(di.rp); free(di.ci); free(di.cv); free(Kb); free(Cb);
+    return rc;
+}
+
 int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cfg *cfg,
                       gq_ls_dynamic_out *out, gq_error *err)
 {
@@ -393,7 +481,7 @@ int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_c
                 return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL,
                                     "dynamic load sharing expects a diagonal mass matrix");
     /* signs of the transmitted loads from the static model */
-    gq_ls_supports sup = {1, 0, GQ_LS_SUPPORTS_MODEL, 0};
+    gq_ls_supports sup = {1, 0, GQ_LS_SUPPORTS_MODEL, 0, 0.0};
     gq_ls_static *st = NULL;
     if ((rc = gq_ls_static_alloc(c, m, &sup, &st, err))) return rc;
 
@@ -427,62 +515,14 @@ int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_c
         rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
         goto done;
     }
-    gq_ls_support_matrices(c, m, &sup, cfg->support_zeta, Kb, Cb, NULL);
     for (int r = 0; r < n; r++) d.minv[r] = 1.0 / m->M[r + (size_t)r * n];
-
-    /* supports in a frame turning relative to the carrier: out of K_b, C_b
-    ** into the time-varying list (their springs are single-coordinate) */
     gq_frac car[GQ_MAX_STAGES];
     carrier_rates(&k, m->n_stages, car);
-    for (int j = 0; j < m->n_stages; j++) {
-        int base[3] = {gq_model_idx_sun(m, j), gq_model_idx_ring(m, j), gq_model_idx_carrier(m, j)};
-        for (int mem = 0; mem < 3; mem++) {
-            int fr = cfg->support_frame[j][mem];
-            gq_frac r = frame_rate(fr, j, car);
-            if (r.num == 0) continue;
-            int ix = base[mem];
-            rot_support *rs = &d.rot[d.nrot];
-            memset(rs, 0, sizeof *rs);
-            rs->ix = ix;
-            for (int dir = 0; dir < 2; dir++) {
-                size_t at = (size_t)(ix + dir) * (n + 1);
-                double kk = Kb[at], cd = Cb[at];
-                Kb[at] = 0;
-                Cb[at] = 0;
-                if (dir == 0) { rs->kx = kk; rs->cx = cd; } else { rs->ky = kk; rs->cy = cd; }
-            }
-            if (rs->kx == 0 && rs->ky == 0) continue;
-            rs->rate_rad_s = (double)r.num / (double)r.den * w_in;  /* rad/s: r rad per input rad */
-            rs->rate = r;
-            d.nrot++;
-        }
-    }
     for (int e = 0; e < nm; e++) d.cm[e] = gq_ls_mesh_damping(m, e, c->damping.mesh_zeta);
-    for (int r = 0; r < n; r++)
-        for (int cc = 0; cc < n; cc++) {
-            size_t at = r + (size_t)cc * n;  /* column-major model matrices */
-            d.A[(size_t)r * n + cc] = d.minv[r] * (Kb[at] + scale * scale * m->Kw[at]);
-            d.B[(size_t)r * n + cc] = d.minv[r] * (Cb[at] + scale * m->G[at]);
-        }
-    /* compress [A B] by rows */
-    int nz = 0;
-    for (size_t a = 0; a < nn; a++) nz += (d.A[a] != 0) + (d.B[a] != 0);
-    d.rp = gq_calloc((size_t)n + 1, sizeof(int));
-    d.ci = gq_calloc((size_t)(nz > 0 ? nz : 1), sizeof(int));
-    d.cv = gq_calloc((size_t)(nz > 0 ? nz : 1), sizeof(double));
-    if (!d.rp || !d.ci || !d.cv) {
+    if (dyn_supports(c, m, cfg, &sup, car, w_in, scale, &d, Kb, Cb)) {
         rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
         goto done;
     }
-    nz = 0;
-    for (int r = 0; r < n; r++) {
-        d.rp[r] = nz;
-        for (int cc = 0; cc < n; cc++) {
-            if (d.A[(size_t)r * n + cc] != 0) { d.ci[nz] = cc; d.cv[nz++] = d.A[(size_t)r * n + cc]; }
-            if (d.B[(size_t)r * n + cc] != 0) { d.ci[nz] = n + cc; d.cv[nz++] = d.B[(size_t)r * n + cc]; }
-        }
-    }
-    d.rp[n] = nz;
     d.Fm[gq_model_idx_sun(m, 0) + 2] = d.minv[gq_model_idx_sun(m, 0) + 2] *
                                        c->input_torque_Nm / c->stage[0].r_s_m;
     gq_errors_phasors(&cfg->errors, m, &k, d.D);
@@ -672,9 +712,11 @@ int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_c
     }
     if (floquet) {
         for (long p = 0; p < out->nt; p++) out->t_s[p] = p * out->dt_s;
-        ls_basis *bf = gq_calloc(2, sizeof(ls_basis));
+        int nextra = cfg->intervals && cfg->n_reach_supports > 1 ? cfg->n_reach_supports - 1 : 0;
+        ls_basis *bf = gq_calloc((size_t)(2 + nextra), sizeof(ls_basis));
         if (!bf) { rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); slow_modes_free(&sm); goto done; }
         out->basis = bf;
+        out->n_bases = 2 + nextra;
         /* the step: the case's substeps, at least enough for |lambda|_max h <= 0.4 (RK4's
         ** error on the fastest mode of the mean system (0.4)^5 / 120 < 1e-4 per step; the
         ** estimate at 2h stays well inside the stability bound 2.8) */
@@ -688,6 +730,11 @@ int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_c
         if (cfg->estimate_unum && npTp % 2 == 0 &&
             (rc = gq_ls_floquet_basis(&d, &cfg->errors, &k, st->sign, c->input_torque_Nm, Tp_s, npTp, sub, 2,
                                       &bf[1], err))) { slow_modes_free(&sm); goto done; }
+        /* the further support readings of the reachable set: one basis each at the step */
+        for (int r = 0; r < nextra; r++) {
+            if ((rc = dyn_reading_basis(c, m, cfg, &cfg->reach_supports[1 + r], car, w_in, scale, &d, &k, st->sign, Tp_s, npTp, sub,
+                                        &bf[2 + r], err))) { slow_modes_free(&sm); goto done; }
+        }
         gq_ls_floquet_forces(&bf[0], bf[0].phase0_rad, 1.0, out->nt, out->F_N);
         out->n_steps = bf[0].n_steps + bf[1].n_steps;
         out->n_rhs = bf[0].n_rhs * bf[0].n_cols + bf[1].n_rhs * bf[1].n_cols;
@@ -875,6 +922,51 @@ int gq_ls_dynamic_cfg_parse(gq_ini *ini, const gq_case *c, gq_ls_dynamic_cfg *cf
     if (ntr == 2) {
         cfg->torque_range_Nm[0] = tr[0] < tr[1] ? tr[0] : tr[1];
         cfg->torque_range_Nm[1] = tr[0] < tr[1] ? tr[1] : tr[0];
+    }
+    /* support readings of the reachable set's model class: the model's first, always */
+    cfg->n_reach_supports = 1;
+    cfg->reach_supports[0] = (gq_ls_supports){1, 0, GQ_LS_SUPPORTS_MODEL, 0, 1.0};
+    {
+        const char *list = NULL;
+        if ((rc = gq_ini_get_str(ini, "loadshare", "dynamic_reachable_supports", 0, NULL, &list, err)))
+            return rc;
+        const gq_ini_entry *en = gq_ini_find(ini, "loadshare", "dynamic_reachable_supports");
+        const char *key = "loadshare.dynamic_reachable_supports";
+        int n = 0;
+        for (const char *p = list ? list : ""; *p;) {
+            while (*p == ' ' || *p == '\t' || *p == ',') p++;
+            if (!*p) break;
+            const char *q = p;
+            while (*q && *q != ',' && *q != ' ' && *q != '\t') q++;
+            int len = (int)(q - p);
+            gq_ls_supports r = {1, 0, GQ_LS_SUPPORTS_ISOTROPIC, 0, 0.0};
+            char word[40] = "", *end = NULL;
+            if (len < (int)sizeof word) memcpy(word, p, (size_t)len);
+            if (strcmp(word, "model") == 0) r = cfg->reach_supports[0];
+            else if (strcmp(word, "isotropic") == 0) r.anisotropy = 0.0;
+            else if (strncmp(word, "anisotropy:", 11) == 0 && (r.anisotropy = strtod(word + 11, &end), 1) &&
+                     end != word + 11 && *end == 0 && r.anisotropy > 0 && r.anisotropy < 1) {
+                /* a fraction of the model's x/y half-difference */
+            } else
+                return gq_error_set(err, GQ_EINPUT, ini->path, en ? en->line : 0, key,
+                                    "bad reading '%.*s': expected model, isotropic or anisotropy:A with "
+                                    "0 < A < 1 (the fraction of the model's x/y support difference kept; "
+                                    "rigid and floating are static readings)", len, p);
+            n++;
+            for (int a = 0; a < cfg->n_reach_supports; a++)
+                if (cfg->reach_supports[a].reading == r.reading && cfg->reach_supports[a].anisotropy == r.anisotropy) {
+                    if (r.reading == GQ_LS_SUPPORTS_MODEL) goto next;   /* the model reading is always there */
+                    return gq_error_set(err, GQ_EINPUT, ini->path, en ? en->line : 0, key,
+                                        "reading '%.*s' given twice", len, p);
+                }
+            if (cfg->n_reach_supports >= GQ_LS_DYN_MAX_READINGS)
+                return gq_error_set(err, GQ_EINPUT, ini->path, en ? en->line : 0, key,
+                                    "at most %d readings, the model's included", GQ_LS_DYN_MAX_READINGS);
+            cfg->reach_supports[cfg->n_reach_supports++] = r;
+        next:
+            p = q;
+        }
+        if (list && n == 0) return gq_error_set(err, GQ_EINPUT, ini->path, en ? en->line : 0, key, "no reading given");
     }
     /* [supports.J]: the frame of each central member's lateral support */
     static const char *const frames[] = {"carrier", "housing", "carrier.1", "carrier.2",
@@ -1126,8 +1218,8 @@ out:
 ** Re(e^{i phi_g} mu_g^m P_g), and the coefficients depend on F / (T / T0)
 ** only, i.e. on the errors scaled by s = T0 / T. The model class of the
 ** reachable set: every phase of every eccentricity, T in torque_range (the
-** case's torque when none), the supports and frames as in the model (the
-** dynamic model class has one support reading).
+** case's torque when none), the supports of every reading of
+** dynamic_reachable_supports (model; isotropic), frames as in the model.
 **   inner bound  [min, max] of each coefficient over the evaluated inputs
 **                (values that admissible inputs reach): per stage, NLopt's
 **                LN_SBPLX from the best of the case's phases and 8
@@ -1366,11 +1458,126 @@ static void dyn_outer(const gq_model *m, const gq_ls_dynamic_out *o, const ls_ba
     qlo[2] = ml[1];
 }
 
+void gq_ls_dyn_reading_key(const gq_ls_supports *sup, char *buf, size_t n)
+{
+    if (sup->reading != GQ_LS_SUPPORTS_ISOTROPIC) snprintf(buf, n, "model");
+    else if (sup->anisotropy == 0) snprintf(buf, n, "isotropic");
+    else snprintf(buf, n, "aniso%02.0f", 100.0 * sup->anisotropy);
+}
+
+/* The union of n closed intervals iv[2n] ({lo, hi} pairs; sorted by lo in
+** place) as k disjoint intervals in iv[2k], ascending; returns k. */
+static int union_intervals(double *iv, int n)
+{
+    for (int a = 1; a < n; a++)
+        for (int b = a; b > 0 && iv[2 * b] < iv[2 * (b - 1)]; b--) {
+            double t0 = iv[2 * b], t1 = iv[2 * b + 1];
+            iv[2 * b] = iv[2 * (b - 1)]; iv[2 * b + 1] = iv[2 * (b - 1) + 1];
+            iv[2 * (b - 1)] = t0; iv[2 * (b - 1) + 1] = t1;
+        }
+    int k = 0;
+    for (int a = 0; a < n; a++) {
+        if (k > 0 && iv[2 * a] <= iv[2 * (k - 1) + 1]) {
+            if (iv[2 * a + 1] > iv[2 * (k - 1) + 1]) iv[2 * (k - 1) + 1] = iv[2 * a + 1];
+        } else {
+            iv[2 * k] = iv[2 * a];
+            iv[2 * k + 1] = iv[2 * a + 1];
+            k++;
+        }
+    }
+    return k;
+}
+
+/* A union of k disjoint intervals: a 2-vector [lo, hi] when k = 1, else a
+** k x 2 table (rows ascending): the values between its rows are reached by
+** no evaluated input (inner bound) / by no admissible input (outer bound). */
+static int put_union(gq_results *res, const char *key, const double *iv, int k, gq_error *err)
+{
+    if (k == 1) return gq_results_put_vector(res, key, "-", 2, iv, err);
+    static const char *const cols[2] = {"lo [-]", "hi [-]"};
+    return gq_results_put(res, key, "-", "union of disjoint intervals over the support readings (rows)", k, 2,
+                          iv, cols, NULL, err);
+}
+
+#define NQ_MAX (3 + 2 * GQ_MAX_PLANETS)
+
+/* One reading's search of stage j: the inner bound lo/hi (the phase interval
+** plo/phh at the case's torque when given) and the inputs at its extremes. */
+static int dyn_search(const gq_model *m, const gq_ls_dynamic_out *o, const ls_basis *b, const double *Rt, int j,
+                      double s_lo, double s_hi, int budget, double *lo, double *hi, double *plo, double *phh,
+                      double *alo, double *ahi, long *nev)
+{
+    int nsrc = b->nsrc;
+    /* searches: (scale, maximise) */
+    const double sc[4] = {s_hi, 1.0, s_lo, 1.0};
+    const int mx[4] = {1, 1, 0, 0};
+    for (int r = 0; r < 4; r++) {
+        if (r == 0 && s_hi == 1.0) continue;
+        if (r == 2 && s_lo == 1.0) continue;
+        dyn_eval v;
+        memset(&v, 0, sizeof v);
+        v.lo = lo; v.hi = hi; v.plo = plo; v.phi_ = phh; v.arg_lo = alo; v.arg_hi = ahi; v.nsrc = nsrc;
+        if (dyn_eval_init(&v, m, o, b, Rt, j, sc[r])) { dyn_eval_free(&v); return GQ_ENOMEM; }
+        v.target = 0;
+        v.maximise = mx[r];
+        double x[GQ_ERR_MAX_SOURCES], best[GQ_ERR_MAX_SOURCES], fb;
+        memcpy(best, b->phase0_rad, sizeof(double) * (size_t)nsrc);
+        fb = dyn_objective((unsigned)nsrc, best, NULL, &v);
+        for (int k = 1; k <= 8; k++) {   /* additive low-discrepancy starts */
+            for (int a = 0; a < nsrc; a++) {
+                double al = sqrt(2.0 + a * 1.618033988749895 + 3.0 * a * a);
+                al -= floor(al);
+                double f = k * al + 0.37 * a;
+                x[a] = 2.0 * GQ_PI * (f - floor(f));
+            }
+            double f = dyn_objective((unsigned)nsrc, x, NULL, &v);
+            if (f < fb) { fb = f; memcpy(best, x, sizeof(double) * (size_t)nsrc); }
+        }
+        if (nsrc > 0 && budget > 9) {
+            nlopt_opt l = nlopt_create(NLOPT_LN_SBPLX, (unsigned)nsrc);
+            if (l) {
+                double lb[GQ_ERR_MAX_SOURCES], ub[GQ_ERR_MAX_SOURCES];
+                for (int a = 0; a < nsrc; a++) { lb[a] = best[a] - GQ_PI; ub[a] = best[a] + GQ_PI; }
+                nlopt_set_min_objective(l, dyn_objective, &v);
+                nlopt_set_lower_bounds(l, lb);
+                nlopt_set_upper_bounds(l, ub);
+                nlopt_set_maxeval(l, budget - 9);
+                nlopt_set_initial_step1(l, 0.5);
+                nlopt_optimize(l, best, &fb);   /* a stop on maxeval is the normal end */
+                nlopt_destroy(l);
+            }
+        }
+        *nev += v.n_eval;
+        dyn_eval_free(&v);
+    }
+    return GQ_OK;
+}
+
+/* The reachable sets over the model class: every phase of every
+** eccentricity, every torque of torque_range, every support reading of
+** dynamic_reachable_supports (each with its own Floquet basis). Within one
+** reading the inputs (the phase torus times the torque interval) form a
+** connected set and the coefficient is continuous in them, so the values it
+** reaches form an interval; the inner bound of the reading is the evaluated
+** range. The model class' reachable set is the union over the readings: an
+** interval when the readings' intervals overlap, else a union of disjoint
+** intervals (published as rows). Its rigorous outer bound is the union of
+** the readings' outer bounds. Per reading (when there are several): the
+** inner and outer intervals and the inputs at the extremes (_by_<reading>). */
 static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cfg *cfg,
                      const gq_ls_dynamic_out *o, gq_results *res, gq_error *err)
 {
-    const ls_basis *b = o->basis;
-    int nsrc = b->nsrc, rc = GQ_OK;
+    const ls_basis *bases = o->basis;
+    int nread = cfg->n_reach_supports > 0 ? cfg->n_reach_supports : 1;
+    if (o->n_bases < 1 + nread) nread = 1;   /* no basis of the further readings: the model's alone */
+    const ls_basis *rb[GQ_LS_DYN_MAX_READINGS];
+    char rname[GQ_LS_DYN_MAX_READINGS][24], rtext[GQ_LS_DYN_MAX_READINGS][40];
+    for (int r = 0; r < nread; r++) {
+        rb[r] = r ? &bases[1 + r] : &bases[0];
+        gq_ls_dyn_reading_key(&cfg->reach_supports[r], rname[r], sizeof rname[r]);
+        gq_ls_supports_name(&cfg->reach_supports[r], c->n_stages, rtext[r], sizeof rtext[r]);
+    }
+    int nsrc = rb[0]->nsrc, rc = GQ_OK;
     double T0 = c->input_torque_Nm, Tlo = T0, Thi = T0;
     if (cfg->torque_range_Nm[1] > 0) { Tlo = cfg->torque_range_Nm[0]; Thi = cfg->torque_range_Nm[1]; }
     if (T0 < Tlo) Tlo = T0;
@@ -1378,114 +1585,135 @@ static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cf
     double s_hi = T0 / Tlo, s_lo = T0 / Thi;
     int budget = cfg->interval_max_eval > 0 ? cfg->interval_max_eval : 32;
     long nev = 0;
-    double *Rt = dyn_bound_table(b);
-    if (!Rt) return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
+    double *Rt[GQ_LS_DYN_MAX_READINGS] = {NULL};
+    for (int r = 0; r < nread; r++)
+        if (!(Rt[r] = dyn_bound_table(rb[r]))) {
+            for (int a = 0; a < r; a++) free(Rt[a]);
+            return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
+        }
     for (int j = 0; j < m->n_stages && !rc; j++) {
         int np = m->n_planets[j], nq = QPER(np);
-        double lo[3 + 2 * GQ_MAX_PLANETS], hi[3 + 2 * GQ_MAX_PLANETS], plo[3 + 2 * GQ_MAX_PLANETS],
-            phh[3 + 2 * GQ_MAX_PLANETS], qo[3 + 2 * GQ_MAX_PLANETS], qol[3 + 2 * GQ_MAX_PLANETS];
-        double *alo = gq_calloc((size_t)nq * (nsrc + 1), sizeof(double));
-        double *ahi = gq_calloc((size_t)nq * (nsrc + 1), sizeof(double));
-        if (!alo || !ahi) { free(alo); free(ahi); free(Rt); return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); }
-        for (int a = 0; a < nq; a++) { lo[a] = plo[a] = INFINITY; hi[a] = phh[a] = -INFINITY; }
-        /* searches: (scale, maximise) */
-        const double sc[4] = {s_hi, 1.0, s_lo, 1.0};
-        const int mx[4] = {1, 1, 0, 0};
-        for (int r = 0; r < 4 && !rc; r++) {
-            if (r == 0 && s_hi == 1.0) continue;
-            if (r == 2 && s_lo == 1.0) continue;
-            dyn_eval v;
-            memset(&v, 0, sizeof v);
-            v.lo = lo; v.hi = hi; v.plo = plo; v.phi_ = phh; v.arg_lo = alo; v.arg_hi = ahi; v.nsrc = nsrc;
-            if (dyn_eval_init(&v, m, o, b, Rt, j, sc[r])) {
-                dyn_eval_free(&v);
-                rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
-                break;
-            }
-            v.target = 0;
-            v.maximise = mx[r];
-            double x[GQ_ERR_MAX_SOURCES], best[GQ_ERR_MAX_SOURCES], fb;
-            memcpy(best, b->phase0_rad, sizeof(double) * (size_t)nsrc);
-            fb = dyn_objective((unsigned)nsrc, best, NULL, &v);
-            for (int k = 1; k <= 8; k++) {   /* additive low-discrepancy starts */
-                for (int a = 0; a < nsrc; a++) {
-                    double al = sqrt(2.0 + a * 1.618033988749895 + 3.0 * a * a);
-                    al -= floor(al);
-                    double f = k * al + 0.37 * a;
-                    x[a] = 2.0 * GQ_PI * (f - floor(f));
-                }
-                double f = dyn_objective((unsigned)nsrc, x, NULL, &v);
-                if (f < fb) { fb = f; memcpy(best, x, sizeof(double) * (size_t)nsrc); }
-            }
-            if (nsrc > 0 && budget > 9) {
-                nlopt_opt l = nlopt_create(NLOPT_LN_SBPLX, (unsigned)nsrc);
-                if (l) {
-                    double lb[GQ_ERR_MAX_SOURCES], ub[GQ_ERR_MAX_SOURCES];
-                    for (int a = 0; a < nsrc; a++) { lb[a] = best[a] - GQ_PI; ub[a] = best[a] + GQ_PI; }
-                    nlopt_set_min_objective(l, dyn_objective, &v);
-                    nlopt_set_lower_bounds(l, lb);
-                    nlopt_set_upper_bounds(l, ub);
-                    nlopt_set_maxeval(l, budget - 9);
-                    nlopt_set_initial_step1(l, 0.5);
-                    nlopt_optimize(l, best, &fb);   /* a stop on maxeval is the normal end */
-                    nlopt_destroy(l);
-                }
-            }
-            nev += v.n_eval;
-            dyn_eval_free(&v);
+        double lo[GQ_LS_DYN_MAX_READINGS][NQ_MAX], hi[GQ_LS_DYN_MAX_READINGS][NQ_MAX],
+            qo[GQ_LS_DYN_MAX_READINGS][NQ_MAX], qol[GQ_LS_DYN_MAX_READINGS][NQ_MAX], plo[NQ_MAX], phh[NQ_MAX];
+        double *alo[GQ_LS_DYN_MAX_READINGS] = {NULL}, *ahi[GQ_LS_DYN_MAX_READINGS] = {NULL};
+        for (int r = 0; r < nread; r++) {
+            alo[r] = gq_calloc((size_t)nq * (nsrc + 1), sizeof(double));
+            ahi[r] = gq_calloc((size_t)nq * (nsrc + 1), sizeof(double));
+            if (!alo[r] || !ahi[r]) rc = GQ_ENOMEM;
         }
-        if (rc) { free(alo); free(ahi); break; }
-        dyn_outer(m, o, b, Rt, j, s_hi, qol, qo);
-        /* the case's value belongs to both intervals (the same basis: equal up to round-off) */
-        double q0[3 + 2 * GQ_MAX_PLANETS];
+        for (int a = 0; a < nq; a++) {
+            plo[a] = INFINITY;
+            phh[a] = -INFINITY;
+            for (int r = 0; r < GQ_LS_DYN_MAX_READINGS; r++) { lo[r][a] = INFINITY; hi[r][a] = -INFINITY; }
+        }
+        for (int r = 0; r < nread && !rc; r++) {
+            double xlo[NQ_MAX], xhi[NQ_MAX];   /* the phase interval is the model reading's alone */
+            for (int a = 0; a < nq; a++) { xlo[a] = INFINITY; xhi[a] = -INFINITY; }
+            rc = dyn_search(m, o, rb[r], Rt[r], j, s_lo, s_hi, budget, lo[r], hi[r], r ? xlo : plo,
+                            r ? xhi : phh, alo[r], ahi[r], &nev);
+            if (!rc) dyn_outer(m, o, rb[r], Rt[r], j, s_hi, qol[r], qo[r]);
+        }
+        if (rc) {
+            for (int r = 0; r < nread; r++) { free(alo[r]); free(ahi[r]); }
+            rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
+            break;
+        }
+        /* the case's value belongs to the model reading's intervals (the same basis: equal up to round-off) */
+        double q0[NQ_MAX];
+        int off = 0;
+        for (int jj = 0; jj < j; jj++) off += QPER(m->n_planets[jj]);
         {
-            double pi[GQ_MAX_STAGES][2][GQ_MAX_PLANETS], qa[GQ_MAX_STAGES * (3 + 2 * GQ_MAX_PLANETS)];
+            double pi[GQ_MAX_STAGES][2][GQ_MAX_PLANETS], qa[GQ_MAX_STAGES * NQ_MAX];
             memcpy(pi, o->pi, sizeof pi);
             quant_values(m, pi, qa);
-            int off = 0;
-            for (int jj = 0; jj < j; jj++) off += QPER(m->n_planets[jj]);
             memcpy(q0, qa + off, sizeof(double) * (size_t)nq);
         }
         for (int a = 0; a < nq && !rc; a++) {
             char key[GQ_KEY_LEN], base[64], txt[900], ph[700];
-            double r2[2] = {fmin(lo[a], q0[a]), fmax(hi[a], q0[a])}, p2[2] = {fmin(plo[a], q0[a]), fmax(phh[a], q0[a])};
-            double o2[2] = {fmin(qol[a], r2[0]), fmax(qo[a], r2[1])};
-            int off = 0;
-            for (int jj = 0; jj < j; jj++) off += QPER(m->n_planets[jj]);
+            double p2[2] = {fmin(plo[a], q0[a]), fmax(phh[a], q0[a])};
+            double in[2 * GQ_LS_DYN_MAX_READINGS], out_[2 * GQ_LS_DYN_MAX_READINGS];
+            int nin = 0, nout = 0, outer_ok = 1;
+            for (int r = 0; r < nread; r++) {
+                double r2[2] = {lo[r][a], hi[r][a]};
+                if (r == 0) { r2[0] = fmin(r2[0], q0[a]); r2[1] = fmax(r2[1], q0[a]); }
+                lo[r][a] = r2[0];
+                hi[r][a] = r2[1];
+                double o2[2] = {fmin(qol[r][a], r2[0]), fmax(qo[r][a], r2[1])};
+                qol[r][a] = o2[0];
+                qo[r][a] = o2[1];
+                if (isfinite(r2[0]) && isfinite(r2[1])) { in[2 * nin] = r2[0]; in[2 * nin + 1] = r2[1]; nin++; }
+                /* where a planet may lose contact (a mesh force bound below 0) the triangle
+                ** inequality bounds nothing: no outer key, the check then has the inner one alone */
+                if (isfinite(o2[0]) && isfinite(o2[1])) { out_[2 * nout] = o2[0]; out_[2 * nout + 1] = o2[1]; nout++; }
+                else outer_ok = 0;
+            }
             quant_name(m, off + a, base, sizeof base);
             snprintf(key, sizeof key, "%s_reachable", base);
-            rc = gq_results_put_vector(res, key, "-", 2, r2, err);
+            if (nin > 0) rc = put_union(res, key, in, union_intervals(in, nin), err);
             snprintf(key, sizeof key, "%s_phase_interval", base);
             if (!rc) rc = gq_results_put_vector(res, key, "-", 2, p2, err);
-            /* where a planet may lose contact (a mesh force bound below 0) the triangle
-            ** inequality bounds nothing: no outer key, the check then has the inner one alone */
             snprintf(key, sizeof key, "%s_reachable_outer", base);
-            if (!rc && isfinite(o2[0]) && isfinite(o2[1])) rc = gq_results_put_vector(res, key, "-", 2, o2, err);
+            if (!rc && outer_ok && nout > 0) rc = put_union(res, key, out_, union_intervals(out_, nout), err);
+            /* the inputs at the union's extremes, and per reading */
             for (int side = 0; side < 2 && !rc; side++) {
-                const double *ar = (side ? ahi : alo) + (size_t)a * (nsrc + 1);
-                if (!isfinite(side ? hi[a] : lo[a])) continue;
-                gq_errors_phase_text(b->src, nsrc, ar, ph, sizeof ph);
-                snprintf(txt, sizeof txt, "input torque %.4g N m, phases %s", T0 / ar[nsrc], ph);
-                snprintf(key, sizeof key, "%s_reachable_%s", base, side ? "argmax" : "argmin");
-                rc = gq_results_put_text(res, key, txt, err);
+                int best = -1;
+                for (int r = 0; r < nread; r++) {
+                    double v = side ? hi[r][a] : lo[r][a];
+                    if (!isfinite(v)) continue;
+                    if (best < 0 || (side ? v > hi[best][a] : v < lo[best][a])) best = r;
+                }
+                for (int r = -1; r < (nread > 1 ? nread : 0) && !rc; r++) {
+                    int rr = r < 0 ? best : r;
+                    if (rr < 0 || !isfinite(side ? hi[rr][a] : lo[rr][a])) continue;
+                    const double *ar = (side ? ahi[rr] : alo[rr]) + (size_t)a * (nsrc + 1);
+                    gq_errors_phase_text(rb[rr]->src, nsrc, ar, ph, sizeof ph);
+                    if (nread > 1)
+                        snprintf(txt, sizeof txt, "supports %s, input torque %.4g N m, phases %s", rtext[rr],
+                                 T0 / ar[nsrc], ph);
+                    else
+                        snprintf(txt, sizeof txt, "input torque %.4g N m, phases %s", T0 / ar[nsrc], ph);
+                    if (r < 0)
+                        snprintf(key, sizeof key, "%s_reachable_%s", base, side ? "argmax" : "argmin");
+                    else
+                        snprintf(key, sizeof key, "%s_reachable_%s_by_%s", base, side ? "argmax" : "argmin",
+                                 rname[rr]);
+                    rc = gq_results_put_text(res, key, txt, err);
+                }
+            }
+            for (int r = 0; r < nread && nread > 1 && !rc; r++) {
+                double r2[2] = {lo[r][a], hi[r][a]}, o2[2] = {qol[r][a], qo[r][a]};
+                snprintf(key, sizeof key, "%s_reachable_by_%s", base, rname[r]);
+                if (isfinite(r2[0]) && isfinite(r2[1])) rc = gq_results_put_vector(res, key, "-", 2, r2, err);
+                snprintf(key, sizeof key, "%s_reachable_outer_by_%s", base, rname[r]);
+                if (!rc && isfinite(o2[0]) && isfinite(o2[1])) rc = gq_results_put_vector(res, key, "-", 2, o2, err);
             }
         }
-        free(alo);
-        free(ahi);
+        for (int r = 0; r < nread; r++) { free(alo[r]); free(ahi[r]); }
     }
-    free(Rt);
+    for (int r = 0; r < nread; r++) free(Rt[r]);
     if (!rc) {
-        char text[900];
+        char text[1200], reads[200] = "";
+        for (int r = 0; r < nread; r++) {
+            size_t l = strlen(reads);
+            snprintf(reads + l, sizeof reads - l, "%s%s", r ? ", " : "", rtext[r]);
+        }
         snprintf(text, sizeof text,
                  "superposition of the Floquet basis: every phase of every eccentricity, input torques "
-                 "%.4g .. %.4g N m, supports and frames as in the model (the dynamic model class has one "
-                 "support reading); reachable = the range over %ld evaluated inputs per stage search "
-                 "(NLopt LN_SBPLX from the best of the case's phases and 8 low-discrepancy sets, "
-                 "maximising each stage's coefficient at the smallest and the case's torque, minimising it "
-                 "at the largest and the case's torque): inner bounds, values admissible inputs reach; "
-                 "reachable_outer = [1, triangle-inequality bound over all phases at the smallest torque]: "
-                 "no admissible input lies above it (not published where a planet may lose contact: "
-                 "then no such bound exists)", Tlo, Thi, nev);
+                 "%.4g .. %.4g N m, the support readings %s (%s; frames as in the model); per reading "
+                 "reachable = the range over the evaluated inputs (NLopt LN_SBPLX from the best of the case's "
+                 "phases and 8 low-discrepancy sets, maximising each stage's coefficient at the smallest and "
+                 "the case's torque, minimising it at the largest and the case's torque; %ld evaluations in all): "
+                 "inner bounds, values admissible inputs reach, an interval per reading (connected inputs); "
+                 "the published reachable set is their union (rows when disjoint); "
+                 "reachable_outer = [1, triangle-inequality bound over all phases at the smallest torque], "
+                 "the union over the readings: no admissible input lies outside it (not published where a "
+                 "planet may lose contact: then no such bound exists)",
+                 Tlo, Thi, reads,
+                 nread > 1 ? "isotropic: every sun, ring and carrier's lateral bearings at k_x = k_y = "
+                             "their mean kbar; anisotropy A: at kbar +/- A (k_x - k_y) / 2; each reading its "
+                             "own Floquet basis at the analysis' step"
+                           : "the case's supports",
+                 nev);
         rc = gq_results_put_text(res, "loadshare_dynamic.interval_method", text, err);
     }
     return rc;
@@ -1584,7 +1812,7 @@ static int dy_run(const gq_case *c, const gq_model *m, const void *cfgv, gq_resu
     int rc = gq_ls_dynamic_run(c, m, cfg, &o, err);
     if (rc) return rc;
     char text[3400], sup[1024], frm[600];
-    gq_ls_supports s = {1, 0, GQ_LS_SUPPORTS_MODEL, 0};
+    gq_ls_supports s = {1, 0, GQ_LS_SUPPORTS_MODEL, 0, 0.0};
     gq_ls_support_text(c, &s, sup, sizeof sup);
     static const char *const mname[3] = {"sun", "ring", "carrier"};
     size_t fl = 0;

@@ -123,6 +123,11 @@ void gq_ls_supports_name(const gq_ls_supports *sup, int n_stages, char *buf, siz
 {
     if (!sup || sup->reading == GQ_LS_SUPPORTS_MODEL) { snprintf(buf, n, "model"); return; }
     if (sup->reading == GQ_LS_SUPPORTS_RIGID) { snprintf(buf, n, "rigid"); return; }
+    if (sup->reading == GQ_LS_SUPPORTS_ISOTROPIC) {
+        if (sup->anisotropy == 0) snprintf(buf, n, "isotropic");
+        else snprintf(buf, n, "anisotropy %.3g %%", 100.0 * sup->anisotropy);
+        return;
+    }
     snprintf(buf, n, "floating (");
     int first = 1;
     for (int j = 0; j < n_stages; j++)
@@ -161,6 +166,27 @@ void gq_ls_support_matrix(const gq_case *c, const gq_model *m, const gq_ls_suppo
     gq_ls_support_matrices(c, m, sup, 0.0, Kb, NULL, hold_N_per_m);
 }
 
+/* ISOTROPIC reading: the stiffness of a central member's lateral bearing
+** spring sp (one coordinate, x or y) is kbar + a (k - kbar), kbar the
+** arithmetic mean of the member's x and y bearing springs (an absent partner
+** counts as 0) and a the fraction of the half-difference kept (0: isotropic).
+** Other springs: their own. */
+static double isotropic_k(const gq_model *m, const gq_spring *sp, double a)
+{
+    if (sp->family != GQ_SPRING_CENTRAL_BEARING || sp->nnz != 1) return sp->k_N_per_m;
+    int q = sp->idx[0], dir = m->coord_dir[q];
+    if (dir != 0 && dir != 1) return sp->k_N_per_m;
+    int partner = dir == 0 ? q + 1 : q - 1;
+    double other = 0;
+    for (int a = 0; a < m->n_spring; a++) {
+        const gq_spring *o = &m->spring[a];
+        if (o->family == GQ_SPRING_CENTRAL_BEARING && o->nnz == 1 && o->idx[0] == partner)
+            other += o->k_N_per_m * o->coef[0] * o->coef[0];
+    }
+    double kme = sp->k_N_per_m * sp->coef[0] * sp->coef[0], kbar = 0.5 * (kme + other);
+    return (kbar + a * (kme - kbar)) / (sp->coef[0] * sp->coef[0]);
+}
+
 void gq_ls_support_matrices(const gq_case *c, const gq_model *m, const gq_ls_supports *sup,
                             double zeta, double *Kb, double *Cb, double *hold_N_per_m)
 {
@@ -181,7 +207,9 @@ void gq_ls_support_matrices(const gq_case *c, const gq_model *m, const gq_ls_sup
         ** value with the bearings as exact constraints, and K stays well
         ** conditioned for the Cholesky factorisation) */
         double k = sup && sup->reading == GQ_LS_SUPPORTS_RIGID && lateral_bearing(m, sp)
-                       ? 1e3 * hold : sp->k_N_per_m;
+                       ? 1e3 * hold
+                   : sup && sup->reading == GQ_LS_SUPPORTS_ISOTROPIC ? isotropic_k(m, sp, sup->anisotropy)
+                                                                     : sp->k_N_per_m;
         if (k == 0) continue;
         double cdamp = Cb ? 2.0 * zeta * sqrt(k * m_eff(m, sp->nnz, sp->idx, sp->coef)) : 0;
         for (int p = 0; p < sp->nnz; p++)
@@ -207,6 +235,10 @@ void gq_ls_support_text(const gq_case *c, const gq_ls_supports *sup, char *buf, 
     if (sup && sup->reading == GQ_LS_SUPPORTS_RIGID)
         snprintf(lateral, sizeof lateral, "every lateral bearing rigid (sun, ring, carrier, planet "
                  "pins at 1e6 x the largest mesh stiffness)");
+    else if (sup && sup->reading == GQ_LS_SUPPORTS_ISOTROPIC)
+        snprintf(lateral, sizeof lateral, "lateral bearings of the sun, ring and carrier at kbar +/- "
+                 "%.3g x (k_x - k_y) / 2 (kbar = (k_x + k_y) / 2 of the model; 0: isotropic), dashpots "
+                 "from those; planet pins as in the model", sup->anisotropy);
     else if (sup && (sup->float_sun || sup->reading == GQ_LS_SUPPORTS_FLOATING))
         snprintf(lateral, sizeof lateral, "lateral bearings as in the model but none under %s",
                  sup->float_sun ? "the suns (floating suns)" : "the floating members");
@@ -824,7 +856,7 @@ int gq_ls_static_cfg_parse(gq_ini *ini, const gq_case *c, gq_ls_static_cfg *cfg,
                                         "(floating: every sun)"
                                       : "at most 4 readings (got '%.*s' too)",
                                 (int)(q - p), p);
-        gq_ls_supports r = {cfg->centripetal, 0, w, 0};
+        gq_ls_supports r = {cfg->centripetal, 0, w, 0, 0.0};
         if (w == GQ_LS_SUPPORTS_FLOATING)
             for (int j = 0; j < c->n_stages; j++) r.floating |= GQ_LS_FLOAT_BIT(j, GQ_MEMBER_SUN);
         if (w == cfg->supports.reading) r = cfg->supports;
@@ -973,7 +1005,7 @@ static int st_run(const gq_case *c, const gq_model *m, const void *cfgv, gq_resu
     gq_kinematics k;
     int rc = gq_kinematics_from_case(c, m, &k, err);
     if (rc) return rc;
-    gq_ls_supports sup = cfg->supports, fsup = {cfg->centripetal, 1, 0, 0};
+    gq_ls_supports sup = cfg->supports, fsup = {cfg->centripetal, 1, 0, 0, 0.0};
     gq_ls_static *s = NULL, *fs = NULL;
     if ((rc = gq_ls_static_alloc(c, m, &sup, &s, err))) return rc;
     if ((rc = gq_ls_static_alloc(c, m, &fsup, &fs, err))) { gq_ls_static_free(s); return rc; }

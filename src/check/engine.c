@@ -322,53 +322,130 @@ static void compare_excess(gq_check *c, double r, double cv, double base, double
     c->verdict = pass ? GQ_VERDICT_PASS : GQ_VERDICT_FAIL;
 }
 
-/* The reachable set of the check's quantity (Q_reachable, a 2-vector), when
-** the results hold one: copied into the check, and the note says what a FAIL
-** means. Outside [lo, hi]: no admissible input of the model class reaches the
+/* Intervals of a reachable-set value: a 2-vector [lo, hi], or a k x 2 table
+** of disjoint intervals in ascending order (a union over support readings
+** whose intervals do not overlap). Returns k (0: not such a value). */
+static int intervals_of(const gq_value *v, const double **iv)
+{
+    if (!v || !v->data) return 0;
+    int k = v->nrow * v->ncol == 2 ? 1 : v->ncol == 2 ? v->nrow : 0;
+    for (int a = 0; a < 2 * k; a++)
+        if (!isfinite(v->data[a])) return 0;
+    *iv = v->data;
+    return k;
+}
+
+static int in_intervals(double x, const double *iv, int k)
+{
+    for (int a = 0; a < k; a++)
+        if (x >= iv[2 * a] && x <= iv[2 * a + 1]) return 1;
+    return 0;
+}
+
+/* "[lo, hi]" or "[a, b] u [c, d]" into buf. */
+static void intervals_text(const double *iv, int k, char *buf, size_t n)
+{
+    size_t l = 0;
+    buf[0] = 0;
+    for (int a = 0; a < k && l < n; a++) {
+        int w = snprintf(buf + l, n - l, "%s[%.6g, %.6g]", a ? " u " : "", iv[2 * a], iv[2 * a + 1]);
+        if (w < 0) break;
+        l += (size_t)w;
+    }
+}
+
+/* The support readings whose reached interval (Q_reachable_by_<reading>)
+** holds r: their names into names, and the inputs at the extreme of the first
+** such reading nearer to r (Q_reachable_argmin/argmax_by_<reading>) into
+** inputs. Returns the number of such readings. */
+static int readings_reaching(const gq_results *res, const char *quantity, double r, char *names, size_t nn,
+                             char *inputs, size_t ni)
+{
+    char pre[GQ_KEY_LEN + 32];
+    snprintf(pre, sizeof pre, "%s_reachable_by_", quantity);
+    size_t pl = strlen(pre), l = 0;
+    int found = 0;
+    names[0] = 0;
+    inputs[0] = 0;
+    for (int i = 0; i < res->n; i++) {
+        const gq_value *v = &res->v[i];
+        if (strncmp(v->key, pre, pl) != 0 || !v->data || v->nrow * v->ncol != 2) continue;
+        if (!(r >= v->data[0] && r <= v->data[1])) continue;
+        const char *name = v->key + pl;
+        int w = snprintf(names + l, nn > l ? nn - l : 0, "%s%s", found ? ", " : "", name);
+        if (w > 0) l += (size_t)w;
+        if (!found) {
+            int up = r - v->data[0] > v->data[1] - r;
+            char akey[GQ_KEY_LEN + 48];
+            snprintf(akey, sizeof akey, "%s_reachable_%s_by_%s", quantity, up ? "argmax" : "argmin", name);
+            const gq_value *a = gq_results_get(res, akey);
+            snprintf(inputs, ni, "its %s [%.6g, %.6g] (%s at %s)", "interval", v->data[0], v->data[1],
+                     up ? "maximum" : "minimum", a && a->text ? a->text : "(inputs not recorded)");
+        }
+        found++;
+    }
+    return found;
+}
+
+/* The reachable set of the check's quantity (Q_reachable: a 2-vector, or a
+** k x 2 table of disjoint intervals over support readings), when the results
+** hold one: its hull copied into the check, and the note says what a FAIL
+** means. Outside it: no admissible input of the model class reaches the
 ** reference -- a finding about the reference. Inside: the inputs of the case
-** are not the reference's; the extreme inputs toward the reference are named
-** (Q_reachable_argmax or _argmin, text), and a continuous path of admissible
-** inputs from the case's to those reaches the reference. */
+** are not the reference's; the readings that reach it are named
+** (Q_reachable_by_<reading>) with the inputs at the nearer extreme of the
+** first, or, with one reading, the extreme inputs toward the reference
+** (Q_reachable_argmax or _argmin, text): a continuous path of admissible
+** inputs of one reading (connected: the phases, the torque) reaches it. */
 static void reachable(gq_check *c, const gq_results *res)
 {
     char key[GQ_KEY_LEN + 32];
     snprintf(key, sizeof key, "%s_reachable", c->quantity);
-    const gq_value *v = gq_results_get(res, key);
-    if (!v || !v->data || v->nrow * v->ncol != 2) return;
-    double lo = v->data[0], hi = v->data[1];
-    if (!isfinite(lo) || !isfinite(hi)) return;
+    const double *iv = NULL, *ov = NULL;
+    int k = intervals_of(gq_results_get(res, key), &iv);
+    if (k < 1) return;
+    double lo = iv[0], hi = iv[2 * k - 1];
     c->has_reachable = 1;
     c->reachable[0] = lo;
     c->reachable[1] = hi;
-    char buf[480];
+    c->reachable_parts = k;
+    char buf[480], itx[160], otx[160];
+    intervals_text(iv, k, itx, sizeof itx);
     /* an analysis whose reachable set is an inner bound (the values that
     ** evaluated inputs reach) publishes a rigorous outer bound beside it,
     ** Q_reachable_outer: between the two nothing is decided */
     char okey[GQ_KEY_LEN + 32];
     snprintf(okey, sizeof okey, "%s_reachable_outer", c->quantity);
-    const gq_value *ov = gq_results_get(res, okey);
-    int outer = ov && ov->data && ov->nrow * ov->ncol == 2 && isfinite(ov->data[0]) && isfinite(ov->data[1]);
-    double olo = outer ? ov->data[0] : lo, ohi = outer ? ov->data[1] : hi;
+    int ko = intervals_of(gq_results_get(res, okey), &ov);
+    int outer = ko > 0;
+    if (outer) intervals_text(ov, ko, otx, sizeof otx);
     if (c->verdict != GQ_VERDICT_FAIL) {
-        snprintf(buf, sizeof buf, "reachable over the model class [%.6g, %.6g]", lo, hi);
-    } else if (outer && (c->reference < olo || c->reference > ohi)) {
+        snprintf(buf, sizeof buf, "reachable over the model class %s", itx);
+    } else if (outer && !in_intervals(c->reference, ov, ko)) {
         snprintf(buf, sizeof buf, "a finding about the reference: no admissible input reaches it "
-                 "(outside the rigorous outer bound [%.6g, %.6g]; reached [%.6g, %.6g])", olo, ohi, lo, hi);
-    } else if (outer && (c->reference < lo || c->reference > hi)) {
-        snprintf(buf, sizeof buf, "undecided: the reference is outside the reached range [%.6g, %.6g] "
-                 "but inside the rigorous outer bound [%.6g, %.6g]", lo, hi, olo, ohi);
-    } else if (c->reference < lo || c->reference > hi) {
+                 "(outside the rigorous outer bound %s; reached %s)", otx, itx);
+    } else if (outer && !in_intervals(c->reference, iv, k)) {
+        snprintf(buf, sizeof buf, "undecided: the reference is outside the reached %s%s "
+                 "but inside the rigorous outer bound %s", itx,
+                 k > 1 && c->reference > lo && c->reference < hi ? " (between the support readings)" : "", otx);
+    } else if (!in_intervals(c->reference, iv, k)) {
         snprintf(buf, sizeof buf, "a finding about the reference: no admissible input reaches it "
-                 "(reachable [%.6g, %.6g])", lo, hi);
+                 "(reachable %s)", itx);
     } else {
-        const char *side = c->reference > c->computed ? "argmax" : "argmin";
-        char akey[GQ_KEY_LEN + 48];
-        snprintf(akey, sizeof akey, "%s_%s", key, side);
-        const gq_value *a = gq_results_get(res, akey);
-        snprintf(buf, sizeof buf, "our inputs are not the paper's: the reference is inside the "
-                 "reachable [%.6g, %.6g], between our value and the %s at %s", lo, hi,
-                 c->reference > c->computed ? "maximum" : "minimum",
-                 a && a->text ? a->text : "(inputs not recorded)");
+        char names[160], inputs[400];
+        if (readings_reaching(res, c->quantity, c->reference, names, sizeof names, inputs, sizeof inputs) > 0) {
+            snprintf(buf, sizeof buf, "our inputs are not the paper's: the reference is inside the "
+                     "reachable %s; support reading %s reaches it: %s", itx, names, inputs);
+        } else {
+            const char *side = c->reference > c->computed ? "argmax" : "argmin";
+            char akey[GQ_KEY_LEN + 48];
+            snprintf(akey, sizeof akey, "%s_%s", key, side);
+            const gq_value *a = gq_results_get(res, akey);
+            snprintf(buf, sizeof buf, "our inputs are not the paper's: the reference is inside the "
+                     "reachable %s, between our value and the %s at %s", itx,
+                     c->reference > c->computed ? "maximum" : "minimum",
+                     a && a->text ? a->text : "(inputs not recorded)");
+        }
     }
     if (c->note[0]) note_add(c, "; ");
     note_add(c, buf);
@@ -377,7 +454,7 @@ static void reachable(gq_check *c, const gq_results *res)
     snprintf(key, sizeof key, "%s_phase_interval", c->quantity);
     const gq_value *pv = gq_results_get(res, key);
     if (c->verdict == GQ_VERDICT_FAIL && pv && pv->data && pv->nrow * pv->ncol == 2 &&
-        c->reference >= lo && c->reference <= hi &&
+        in_intervals(c->reference, iv, k) &&
         (c->reference < pv->data[0] || c->reference > pv->data[1])) {
         snprintf(buf, sizeof buf, "; at the case's other inputs no phase reaches it (phase "
                  "interval [%.6g, %.6g])", pv->data[0], pv->data[1]);

@@ -222,6 +222,8 @@ static json_t *check_json(jb *b, const gq_check *c)
         append(b, a, jnum(b, c->reachable[0]));
         append(b, a, jnum(b, c->reachable[1]));
         set(b, o, "reachable", a);
+        /* the hull of a union of disjoint intervals (support readings): how many */
+        if (c->reachable_parts > 1) set(b, o, "reachable_parts", chk(b, json_integer(c->reachable_parts)));
     }
     set(b, o, "deviation", jnum(b, c->deviation));
     set(b, o, "tolerance", jnum(b, c->tolerance));

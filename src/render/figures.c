@@ -960,16 +960,43 @@ static int fig_uncertainty(figctx *x)
     return rc;
 }
 
+/* Hull [lo, hi] of a reachable-set value: a 2-vector, or a k x 2 table of
+** disjoint intervals (a union over support readings). 0 when not such a value. */
+static int interval_hull(const gq_value *v, double *lo, double *hi)
+{
+    if (!v || !v->data) return 0;
+    int k = v->nrow * v->ncol == 2 ? 1 : v->ncol == 2 ? v->nrow : 0;
+    if (k < 1 || !gq_isfinite(v->data[0]) || !gq_isfinite(v->data[2 * k - 1])) return 0;
+    *lo = v->data[0];
+    *hi = v->data[2 * k - 1];
+    return 1;
+}
+
 /* The dynamic coefficients one by one (each stage's coefficient and the
-** twelve per-planet values of sec. VI.B): the reached range of the Floquet
-** superposition (inner bound, loadshare_dynamic.Q_reachable), its rigorous
-** outer bound (Q_reachable_outer), this model's value and the paper's. */
+** twelve per-planet values of sec. VI.B): per support reading of the model
+** class the range its admissible inputs reach (inner bound,
+** loadshare_dynamic.Q_reachable_by_<reading>; one reading: Q_reachable), the
+** rigorous outer bound of the union (Q_reachable_outer), this model's value
+** (on the model reading's bar) and the paper's. */
 static int fig_reachable_dynamic(figctx *x)
 {
     if (!x->k || !x->m) return 0;
-    enum { MAXQ = GQ_MAX_STAGES * (1 + 2 * GQ_MAX_PLANETS) };
-    double xs[MAXQ], lo[MAXQ], hi[MAXQ], olo[MAXQ], ohi[MAXQ], cv[MAXQ], xr[MAXQ], ref[MAXQ];
+    enum { MAXQ = GQ_MAX_STAGES * (1 + 2 * GQ_MAX_PLANETS), MAXR = 4 };
+    /* the support readings: the per-reading keys of the first coefficient, in their order */
+    char rd[MAXR][24];
+    int nrd = 0;
+    {
+        const char *pre = "loadshare_dynamic.s1_max_reachable_by_";
+        size_t pl = strlen(pre);
+        for (int i = 0; i < x->r->n && nrd < MAXR; i++)
+            if (strncmp(x->r->v[i].key, pre, pl) == 0) gq_sfmt(rd[nrd++], sizeof rd[0], "%s", x->r->v[i].key + pl);
+    }
+    int nbar = nrd > 0 ? nrd : 1;
+    double xs[MAXQ], olo[MAXQ], ohi[MAXQ], xr[MAXQ], ref[MAXQ];
+    double bx[MAXR][MAXQ], blo[MAXR][MAXQ], bhi[MAXR][MAXQ], bc[MAXR][MAXQ];
+    int nb[MAXR] = {0};
     int n = 0, nr = 0, pos = 0;
+    const double dx = 0.5 / (nbar + 2);   /* outer bar, the readings' bars, the paper's point */
     for (int j = 0; j < x->m->n_stages; j++)
         for (int a = -1; a < 2 * x->m->n_planets[j]; a++) {
             char q[96], key[128];
@@ -981,42 +1008,75 @@ static int fig_reachable_dynamic(figctx *x)
             for (int i = 0; i < x->k->n; i++)
                 if (strcmp(x->k->c[i].quantity, q) == 0) c = &x->k->c[i];
             gq_sfmt(key, sizeof key, "%s_reachable_outer", q);
-            const gq_value *ov = gq_results_get(x->r, key);
-            if (!c || !c->has_reachable || !gq_isfinite(c->computed) || !ov || !ov->data || ov->nrow * ov->ncol != 2)
+            double ol, oh;
+            if (!c || !c->has_reachable || !gq_isfinite(c->computed) ||
+                !interval_hull(gq_results_get(x->r, key), &ol, &oh))
                 continue;
-            xs[n] = pos; lo[n] = c->reachable[0]; hi[n] = c->reachable[1]; cv[n] = c->computed;
-            olo[n] = ov->data[0]; ohi[n] = ov->data[1];
-            if (gq_isfinite(c->reference)) { xr[nr] = pos; ref[nr] = c->reference; nr++; }
+            double x0 = pos - 0.5 + dx;
+            xs[n] = x0; olo[n] = ol; ohi[n] = oh;
+            for (int r = 0; r < nbar; r++) {
+                double l = c->reachable[0], h = c->reachable[1];
+                if (nrd > 0) {
+                    gq_sfmt(key, sizeof key, "%s_reachable_by_%s", q, rd[r]);
+                    if (!interval_hull(gq_results_get(x->r, key), &l, &h)) continue;
+                }
+                int first = r == 0;   /* the model reading (the analysis' own) comes first */
+                bx[r][nb[r]] = x0 + (r + 1) * dx;
+                blo[r][nb[r]] = l;
+                bhi[r][nb[r]] = h;
+                bc[r][nb[r]] = first ? c->computed : 0.5 * (l + h);
+                nb[r]++;
+            }
+            if (gq_isfinite(c->reference)) { xr[nr] = x0 + (nbar + 1) * dx; ref[nr] = c->reference; nr++; }
             n++;
         }
     if (n == 0) return 0;
-    gq_plot *p = gq_plot_alloc(1, 1, FIG_W_IN, 3.4);
+    gq_plot *p = gq_plot_alloc(1, 1, FIG_W_IN, 3.6);
     if (!p) return gq_error_set(x->err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
     gq_plot_labels(p, NULL, "coefficient (numbered in the caption)", "dynamic load sharing coefficient [-]");
     double ytop = 1.0;
     for (int i = 0; i < n; i++) ytop = fmax(ytop, ohi[i]);
-    gq_plot_ylim(p, 0.99, 1.0 + 1.6 * (ytop - 1.0));   /* room for the legend above the bars */
+    gq_plot_ylim(p, 0.99, 1.0 + 1.7 * (ytop - 1.0));   /* room for the legend above the bars */
     gq_plot_integer_xticks(p, 1);
     gq_plot_xlim(p, 0.5, pos + 0.5);
     gq_plot_style so = gq_plot_style_marker(2, GQ_MARK_NONE, 0);
-    gq_plot_style sb = gq_plot_style_marker(0, GQ_MARK_CIRCLE, 1);
     gq_plot_style sr = gq_plot_style_marker(1, GQ_MARK_DIAMOND, 1);
     sr.marker_size_pt = 7;
-    double xo[MAXQ], co[MAXQ];
-    for (int i = 0; i < n; i++) { xo[i] = xs[i] - 0.18; co[i] = 0.5 * (olo[i] + ohi[i]); }
-    int rc = gq_plot_errorbars(p, n, xo, co, olo, ohi, "rigorous outer bound (left)", &so);
-    if (!rc) rc = gq_plot_errorbars(p, n, xs, cv, lo, hi, "reached by admissible inputs; marker: this model", &sb);
-    if (!rc && nr) rc = gq_plot_line(p, nr, xr, ref, "paper", &sr);
+    double co[MAXQ];
+    for (int i = 0; i < n; i++) co[i] = 0.5 * (olo[i] + ohi[i]);
+    int rc = gq_plot_errorbars(p, n, xs, co, olo, ohi, "rigorous outer bound (left)", &so);
+    static const int color[MAXR] = {0, 4, 5, 6};
+    for (int r = 0; r < nbar && !rc; r++) {
+        if (nb[r] == 0) continue;
+        char label[96];
+        if (nrd == 0) gq_sfmt(label, sizeof label, "reached by admissible inputs; marker: this model");
+        else if (r == 0) gq_sfmt(label, sizeof label, "reached, supports %s; marker: this model", rd[r]);
+        else if (strncmp(rd[r], "aniso", 5) == 0)
+            gq_sfmt(label, sizeof label, "reached, supports with %s %% of the x/y difference", rd[r] + 5);
+        else gq_sfmt(label, sizeof label, "reached, supports %s", rd[r]);
+        gq_plot_style sb = gq_plot_style_marker(color[r], r == 0 ? GQ_MARK_CIRCLE : GQ_MARK_NONE, 1);
+        rc = gq_plot_errorbars(p, nb[r], bx[r], bc[r], blo[r], bhi[r], label, &sb);
+    }
+    if (!rc && nr) rc = gq_plot_line(p, nr, xr, ref, "paper (right)", &sr);
     if (!rc) rc = gq_plot_hline(p, 1.0, "equal sharing", NULL);
     gq_plot_legend(p, GQ_LEGEND_NW);
     if (rc) { gq_plot_free(p); return gq_error_set(x->err, rc, NULL, 0, NULL, "dynamic reachable figure"); }
-    char full[900];
-    gq_sfmt(full, sizeof full, "Dynamic load sharing over the model class (every phase, the torque range of "
-            "[loadshare], supports as in the model): inner bar the range admissible inputs reach, outer "
-            "(left) bar the rigorous bound. Paper outside the outer bar: reached by no input; between the "
-            "bars: undecided. x runs stage by stage: the stage's coefficient, then its sun meshes and its "
-            "ring meshes planet by planet (values: the check table, and this figure's CSV).");
-    return save_plot(x, p, "loadshare_dynamic_reachable", "loadshare_dynamic", full, FIG_W_IN, 3.4);
+    char full[1200];
+    if (nrd > 1)
+        gq_sfmt(full, sizeof full, "Dynamic load sharing over the model class (every phase, the torque range of "
+                "[loadshare], the support readings of dynamic_reachable_supports: model = the case's bearings, "
+                "isotropic = k_x = k_y = their mean, anisoNN = NN %% of the x/y difference kept): per reading a bar "
+                "of the range its admissible inputs reach, left the rigorous outer bound of their union. Paper "
+                "inside a reading's bar: reached by that reading's inputs; outside the outer bar: reached by no "
+                "input; otherwise undecided. x runs stage by stage: the stage's coefficient, then its sun meshes "
+                "and its ring meshes planet by planet (values: the check table, and this figure's CSV).");
+    else
+        gq_sfmt(full, sizeof full, "Dynamic load sharing over the model class (every phase, the torque range of "
+                "[loadshare], supports as in the model): inner bar the range admissible inputs reach, outer "
+                "(left) bar the rigorous bound. Paper outside the outer bar: reached by no input; between the "
+                "bars: undecided. x runs stage by stage: the stage's coefficient, then its sun meshes and its "
+                "ring meshes planet by planet (values: the check table, and this figure's CSV).");
+    return save_plot(x, p, "loadshare_dynamic_reachable", "loadshare_dynamic", full, FIG_W_IN, 3.6);
 }
 
 /* ------------------------------------------------------------ 3-D mode shapes (fig. 9) */

@@ -109,8 +109,11 @@ void gq_fmt_check_computed(const gq_check *c, int with_reachable, char *b, size_
     else gq_fmt_number(c->computed, c->unit, b, n);
     if (with_reachable && c->has_reachable) {   /* beside the value: the reachable set of the model class */
         size_t l = strlen(b);
-        if (l < n) gq_sfmt(b + l, n - l, " (reachable %.5g\u2013%.5g)", c->reachable[0],
-                           c->reachable[1]);
+        if (l < n && c->reachable_parts > 1)
+            gq_sfmt(b + l, n - l, " (reachable %.5g\u2013%.5g in %d disjoint parts)", c->reachable[0],
+                    c->reachable[1], c->reachable_parts);
+        else if (l < n) gq_sfmt(b + l, n - l, " (reachable %.5g\u2013%.5g)", c->reachable[0],
+                                c->reachable[1]);
     }
 }
 

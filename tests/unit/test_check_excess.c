@@ -168,6 +168,65 @@ START_TEST(test_reachable_notes)
 }
 END_TEST
 
+/* A reachable set over several support readings: a k x 2 table of disjoint
+** intervals (rows), per-reading intervals (Q_reachable_by_<reading>) and the
+** inputs at their extremes. */
+static gq_checks *check_rows(const double *rows, int k, const double *orows, int ko, int with_readings)
+{
+    gq_error err;
+    gq_expected *x = parse(LSC, GQ_OK, &err);
+    gq_results *r = gq_results_alloc();
+    static const char *const cols[2] = {"lo", "hi"};
+    ck_assert_int_eq(gq_results_put_scalar(r, "ls.s2_max", "-", 1.0184, &err), GQ_OK);
+    ck_assert_int_eq(gq_results_put(r, "ls.s2_max_reachable", "-", "", k, 2, rows, cols, NULL, &err), GQ_OK);
+    if (orows)
+        ck_assert_int_eq(gq_results_put(r, "ls.s2_max_reachable_outer", "-", "", ko, 2, orows, cols, NULL, &err),
+                         GQ_OK);
+    if (with_readings) {
+        gq_results_put_vector(r, "ls.s2_max_reachable_by_iso", "-", 2, rows, &err);
+        gq_results_put_vector(r, "ls.s2_max_reachable_by_model", "-", 2, rows + 2, &err);
+        gq_results_put_text(r, "ls.s2_max_reachable_argmin_by_iso", "iso lo", &err);
+        gq_results_put_text(r, "ls.s2_max_reachable_argmax_by_iso", "iso hi", &err);
+    }
+    gq_checks *kk = NULL;
+    ck_assert_int_eq(gq_check_run(x, r, NULL, &kk, &err), GQ_OK);
+    gq_results_free(r);
+    gq_expected_free(x);
+    return kk;
+}
+
+START_TEST(test_reachable_over_readings)
+{
+    /* the reference (1.0091) in the gap between two readings' reached
+    ** intervals, inside the outer bound: undecided, and said to be between */
+    double gap[4] = {1.0, 1.005, 1.012, 1.05}, outer[2] = {1.0, 1.06};
+    gq_checks *k = check_rows(gap, 2, outer, 1, 0);
+    const gq_check *c = &k->c[0];
+    ck_assert_int_eq(c->verdict, GQ_VERDICT_FAIL);
+    ck_assert_int_eq(c->has_reachable, 1);
+    ck_assert_double_eq(c->reachable[0], 1.0);    /* the hull */
+    ck_assert_double_eq(c->reachable[1], 1.05);
+    ck_assert_msg(strstr(c->note, "undecided") && strstr(c->note, "between the support readings") &&
+                  strstr(c->note, "[1, 1.005] u [1.012, 1.05]"), "%s", c->note);
+    gq_checks_free(k);
+
+    /* inside one reading's interval: that reading is named, with the inputs
+    ** at its extreme nearer the reference */
+    double two[4] = {1.002, 1.010, 1.015, 1.05};
+    k = check_rows(two, 2, outer, 1, 1);
+    c = &k->c[0];
+    ck_assert_msg(strstr(c->note, "our inputs are not the paper's") && strstr(c->note, "support reading iso reaches it") &&
+                  strstr(c->note, "maximum at iso hi") && !strstr(c->note, "model"), "%s", c->note);
+    gq_checks_free(k);
+
+    /* in the gap of the rigorous outer union: no admissible input reaches it */
+    double ogap[4] = {1.0, 1.008, 1.011, 1.06};
+    k = check_rows(gap, 2, ogap, 2, 0);
+    ck_assert_msg(strstr(k->c[0].note, "a finding about the reference"), "%s", k->c[0].note);
+    gq_checks_free(k);
+}
+END_TEST
+
 START_TEST(test_reachable_in_results_json)
 {
     double in[2] = {1.002, 1.05};
@@ -209,6 +268,7 @@ Suite *suite_check_excess(void)
     tcase_add_test(tc, test_perfect_sharing_fails);
     tcase_add_test(tc, test_excess_parse_errors);
     tcase_add_test(tc, test_reachable_notes);
+    tcase_add_test(tc, test_reachable_over_readings);
     tcase_add_test(tc, test_reachable_in_results_json);
     suite_add_tcase(s, tc);
     return s;

@@ -29,6 +29,7 @@
 #include <string.h>
 
 #include "gq_analysis.h"
+#include "gq_ini.h"
 #include "gq_loadshare.h"
 #include "gq_model.h"
 #include "gq_ode.h"
@@ -622,9 +623,220 @@ START_TEST(test_reachable_and_unum)
 }
 END_TEST
 
+/* ----------------------------------------- support readings of the model class */
+
+/* Every central member's lateral bearings at kbar +/- a dk (the ISOTROPIC
+** reading's rule, written into the case itself). */
+static void case_aniso(gq_case *c, double a)
+{
+    for (int j = 0; j < c->n_stages; j++) {
+        double *kp[3][2] = {{&c->stage[j].k_sx, &c->stage[j].k_sy}, {&c->stage[j].k_rx, &c->stage[j].k_ry},
+                            {&c->stage[j].k_cx, &c->stage[j].k_cy}};
+        for (int mem = 0; mem < 3; mem++) {
+            double kb = 0.5 * (*kp[mem][0] + *kp[mem][1]), dk = 0.5 * (*kp[mem][0] - *kp[mem][1]);
+            *kp[mem][0] = kb + a * dk;
+            *kp[mem][1] = kb - a * dk;
+        }
+    }
+}
+
+static gq_results *reach_run(const gq_case *c, const gq_ls_dynamic_cfg *cfg)
+{
+    gq_model *m = build(c);
+    gq_results *res = gq_results_alloc();
+    gq_error err;
+    gq_error_clear(&err);
+    int rc = gq_analysis_loadshare_dynamic.run(c, m, cfg, res, &err);
+    ck_assert_msg(rc == GQ_OK, "run: %s", err.msg);
+    gq_model_free(m);
+    return res;
+}
+
+static void reach_cfg(gq_case *c, gq_ls_dynamic_cfg *cfg, int nread, const double *aniso)
+{
+    tv_case(c, cfg);
+    c->stage[0].k_rx = 2e8;      /* and an anisotropic ring in the housing */
+    c->stage[0].k_ry = 8e7;
+    cfg->intervals = 1;
+    cfg->interval_max_eval = 12;
+    cfg->estimate_unum = 0;
+    cfg->substeps = 6;
+    cfg->torque_range_Nm[0] = 30;
+    cfg->torque_range_Nm[1] = 80;
+    cfg->n_reach_supports = nread;
+    cfg->reach_supports[0] = (gq_ls_supports){1, 0, GQ_LS_SUPPORTS_MODEL, 0, 1.0};
+    for (int r = 1; r < nread; r++)
+        cfg->reach_supports[r] = (gq_ls_supports){1, 0, GQ_LS_SUPPORTS_ISOTROPIC, 0, aniso[r]};
+}
+
+static const char *const RQ[] = {"s1_max", "s1_sun_max", "s1_ring_max", "s1_sun_pi_2", "s1_ring_pi_1", NULL};
+
+/* The isotropic reading of a case is the model reading of the same case
+** with its bearings made isotropic by hand (and anisotropy A likewise); of an
+** isotropic case it is its model reading. */
+START_TEST(test_reading_is_the_case_with_those_supports)
+{
+    gq_case c;
+    gq_ls_dynamic_cfg cfg;
+    const double an[3] = {1, 0, 0.5};
+    reach_cfg(&c, &cfg, 3, an);
+    gq_results *res = reach_run(&c, &cfg);
+    for (int r = 1; r < 3; r++) {
+        gq_case ci = c;
+        gq_ls_dynamic_cfg ccfg = cfg;
+        case_aniso(&ci, an[r]);
+        ccfg.n_reach_supports = 1;
+        gq_results *ri = reach_run(&ci, &ccfg);
+        char name[24];
+        gq_ls_dyn_reading_key(&cfg.reach_supports[r], name, sizeof name);
+        ck_assert_str_eq(name, r == 1 ? "isotropic" : "aniso50");
+        for (int a = 0; RQ[a]; a++) {
+            char k1[128], k2[128];
+            double v1[2], v2[2];
+            snprintf(k1, sizeof k1, "loadshare_dynamic.%s_reachable_by_%s", RQ[a], name);
+            snprintf(k2, sizeof k2, "loadshare_dynamic.%s_reachable", RQ[a]);
+            res_pair(res, k1, v1);
+            res_pair(ri, k2, v2);
+            ck_assert_msg(fabs(v1[0] - v2[0]) < 1e-9 && fabs(v1[1] - v2[1]) < 1e-9,
+                          "%s %s: [%.12g, %.12g] against the case with those supports [%.12g, %.12g]", RQ[a], name,
+                          v1[0], v1[1], v2[0], v2[1]);
+            snprintf(k1, sizeof k1, "loadshare_dynamic.%s_reachable_outer_by_%s", RQ[a], name);
+            snprintf(k2, sizeof k2, "loadshare_dynamic.%s_reachable_outer", RQ[a]);
+            res_pair(res, k1, v1);
+            res_pair(ri, k2, v2);
+            ck_assert(fabs(v1[0] - v2[0]) < 1e-9 && fabs(v1[1] - v2[1]) < 1e-9);
+        }
+        gq_results_free(ri);
+    }
+    /* the readings differ here (the mechanism acts) */
+    double vm[2], vi[2];
+    res_pair(res, "loadshare_dynamic.s1_max_reachable_by_model", vm);
+    res_pair(res, "loadshare_dynamic.s1_max_reachable_by_isotropic", vi);
+    ck_assert_msg(fabs(vm[1] - vi[1]) > 1e-4, "model [%g, %g], isotropic [%g, %g]", vm[0], vm[1], vi[0], vi[1]);
+    gq_results_free(res);
+
+    /* an isotropic case: its isotropic reading is its model reading */
+    gq_case ci = c;
+    case_aniso(&ci, 0);
+    const double an2[2] = {1, 0};
+    gq_ls_dynamic_cfg c2 = cfg;
+    reach_cfg(&ci, &c2, 2, an2);
+    case_aniso(&ci, 0);
+    res = reach_run(&ci, &c2);
+    for (int a = 0; RQ[a]; a++) {
+        char k1[128], k2[128];
+        double v1[2], v2[2];
+        snprintf(k1, sizeof k1, "loadshare_dynamic.%s_reachable_by_model", RQ[a]);
+        snprintf(k2, sizeof k2, "loadshare_dynamic.%s_reachable_by_isotropic", RQ[a]);
+        res_pair(res, k1, v1);
+        res_pair(res, k2, v2);
+        ck_assert_msg(fabs(v1[0] - v2[0]) < 1e-12 && fabs(v1[1] - v2[1]) < 1e-12, "%s", RQ[a]);
+    }
+    gq_results_free(res);
+}
+END_TEST
+
+/* The published reachable set is the union of the readings' intervals (rows
+** ascending and disjoint, each reading's interval inside one row, the hull
+** their hull), the outer bound the union of theirs, each reading's outer
+** bound around its inner one. */
+START_TEST(test_union_of_readings)
+{
+    gq_case c;
+    gq_ls_dynamic_cfg cfg;
+    const double an[3] = {1, 0.5, 0};
+    reach_cfg(&c, &cfg, 3, an);
+    gq_results *res = reach_run(&c, &cfg);
+    static const char *const rn[3] = {"model", "aniso50", "isotropic"};
+    for (int a = 0; RQ[a]; a++) {
+        char k[128];
+        snprintf(k, sizeof k, "loadshare_dynamic.%s_reachable", RQ[a]);
+        const gq_value *u = gq_results_get(res, k);
+        ck_assert_ptr_nonnull(u);
+        int nrow = u->nrow * u->ncol == 2 ? 1 : u->nrow;
+        ck_assert(nrow == 1 || u->ncol == 2);
+        for (int w = 0; w < nrow; w++) {
+            ck_assert(u->data[2 * w] <= u->data[2 * w + 1]);
+            if (w) ck_assert(u->data[2 * w] > u->data[2 * w - 1]);   /* disjoint, ascending */
+        }
+        snprintf(k, sizeof k, "loadshare_dynamic.%s_reachable_outer", RQ[a]);
+        double ou[2];
+        res_pair(res, k, ou);
+        double lo = INFINITY, hi = -INFINITY;
+        for (int r = 0; r < 3; r++) {
+            double v[2], o[2];
+            snprintf(k, sizeof k, "loadshare_dynamic.%s_reachable_by_%s", RQ[a], rn[r]);
+            res_pair(res, k, v);
+            lo = fmin(lo, v[0]);
+            hi = fmax(hi, v[1]);
+            int inside = 0;
+            for (int w = 0; w < nrow; w++)
+                if (u->data[2 * w] <= v[0] && v[1] <= u->data[2 * w + 1]) inside = 1;
+            ck_assert_msg(inside, "%s: reading %s [%g, %g] not inside the union", RQ[a], rn[r], v[0], v[1]);
+            snprintf(k, sizeof k, "loadshare_dynamic.%s_reachable_outer_by_%s", RQ[a], rn[r]);
+            res_pair(res, k, o);
+            ck_assert(o[0] <= v[0] && v[1] <= o[1]);
+            ck_assert(ou[0] <= o[0] && o[1] <= ou[1]);
+            snprintf(k, sizeof k, "loadshare_dynamic.%s_reachable_argmax_by_%s", RQ[a], rn[r]);
+            const gq_value *t = gq_results_get(res, k);
+            ck_assert_msg(t && t->text && strstr(t->text, "supports "), "%s", k);
+        }
+        ck_assert_double_eq(u->data[0], lo);
+        ck_assert_double_eq(u->data[2 * nrow - 1], hi);
+    }
+    gq_results_free(res);
+}
+END_TEST
+
+/* dynamic_reachable_supports: the readings parsed, the model's always first;
+** a bad reading, a bad fraction or a repeated reading is an input error
+** naming file, line and key. */
+START_TEST(test_readings_config)
+{
+    gq_case c;
+    small_case(&c, 7680);
+    gq_error err;
+    gq_ls_dynamic_cfg *cfg = calloc(1, sizeof *cfg);
+    ck_assert_ptr_nonnull(cfg);
+    gq_ini *ini = gq_ini_alloc("case/model.ini");
+    gq_ini_add(ini, "loadshare", "dynamic_reachable_supports", "isotropic, model, anisotropy:0.25", 12, &err);
+    gq_error_clear(&err);
+    ck_assert_int_eq(gq_ls_dynamic_cfg_parse(ini, &c, cfg, &err), GQ_OK);
+    ck_assert_int_eq(cfg->n_reach_supports, 3);
+    ck_assert_int_eq(cfg->reach_supports[0].reading, GQ_LS_SUPPORTS_MODEL);
+    ck_assert_int_eq(cfg->reach_supports[1].reading, GQ_LS_SUPPORTS_ISOTROPIC);
+    ck_assert_double_eq(cfg->reach_supports[1].anisotropy, 0.0);
+    ck_assert_double_eq(cfg->reach_supports[2].anisotropy, 0.25);
+    gq_ini_free(ini);
+    ini = gq_ini_alloc("case/model.ini");
+    ck_assert_int_eq(gq_ls_dynamic_cfg_parse(ini, &c, cfg, &err), GQ_OK);   /* default: the model alone */
+    ck_assert_int_eq(cfg->n_reach_supports, 1);
+    gq_ini_free(ini);
+    static const char *const bad[] = {"model, rigid", "anisotropy:1.5", "anisotropy:", "isotropic, isotropic",
+                                      "anisotropy:0.5x", ",", NULL};
+    for (int a = 0; bad[a]; a++) {
+        ini = gq_ini_alloc("case/model.ini");
+        gq_ini_add(ini, "loadshare", "dynamic_reachable_supports", bad[a], 7, &err);
+        gq_error_clear(&err);
+        ck_assert_msg(gq_ls_dynamic_cfg_parse(ini, &c, cfg, &err) == GQ_EINPUT, "'%s' accepted", bad[a]);
+        ck_assert_str_eq(err.key, "loadshare.dynamic_reachable_supports");
+        ck_assert_str_eq(err.file, "case/model.ini");
+        ck_assert_int_eq(err.line, 7);
+        gq_ini_free(ini);
+    }
+    free(cfg);
+}
+END_TEST
+
 Suite *suite_lsdyn(void)
 {
     Suite *s = suite_create("lsdyn");
+    TCase *tr = tcase_create("readings");
+    tcase_set_timeout(tr, 120);
+    tcase_add_test(tr, test_readings_config);
+    tcase_add_test(tr, test_reading_is_the_case_with_those_supports);
+    tcase_add_test(tr, test_union_of_readings);
+    suite_add_tcase(s, tr);
     TCase *tc = tcase_create("supports");
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, test_rotated_matrix);
