@@ -100,9 +100,11 @@ int gq_bench_loadshare_file(FILE *out, const char *model_ini, const char *casedi
                     if (fabs(o.pi[j][kind][i] - oa.pi[j][kind][i]) > dmax) dmax = fabs(o.pi[j][kind][i] - oa.pi[j][kind][i]);
         fprintf(out, "  dynamic analysis        %8.3f s  (%.3f s CPU: Floquet basis at h and 2h, u_num, reachable sets "
                 "of every coefficient)  [target < 0.5 s CPU]\n", t_an, cpu_an);
-        fprintf(out, "  dynamic Floquet basis   %8.3f s  (%.3f s CPU; Tp %.4g s, window %.4g s, %ld RK4 steps, "
+        fprintf(out, "  dynamic Floquet basis   %8.3f s  (%.3f s CPU; at h and 2h, and at h for %d further support "
+                "reading(s); Tp %.4g s, window %.4g s, %ld RK4 steps, "
                 "%ld rhs x columns, |lambda|h %.2f, steady state repeats to %.1e; Pi", t_dyn, cpu_dyn,
-                o.parametric_period_s, o.window_s, o.n_steps, o.n_rhs, o.lam_max_h, o.repeat_rel);
+                o.n_bases > 2 ? o.n_bases - 2 : 0, o.parametric_period_s, o.window_s, o.n_steps, o.n_rhs,
+                o.lam_max_h, o.repeat_rel);
         for (int j = 0; j < c->n_stages; j++) fprintf(out, " %.6f", o.pi_max[j]);
         fprintf(out, ")\n");
         fprintf(out, "  dynamic ARKODE shooting %8.3f s  (%.3f s CPU; rtol %.1g, %d window(s) of %.4g s, %ld steps, "
