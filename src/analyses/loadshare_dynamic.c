@@ -1692,7 +1692,7 @@ static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cf
     }
     for (int r = 0; r < nread; r++) free(Rt[r]);
     if (!rc) {
-        char text[1200], reads[200] = "";
+        char text[2400], reads[200] = "";
         for (int r = 0; r < nread; r++) {
             size_t l = strlen(reads);
             snprintf(reads + l, sizeof reads - l, "%s%s", r ? ", " : "", rtext[r]);

@@ -409,7 +409,7 @@ static void reachable(gq_check *c, const gq_results *res)
     c->reachable[0] = lo;
     c->reachable[1] = hi;
     c->reachable_parts = k;
-    char buf[480], itx[160], otx[160];
+    char buf[1200], itx[160], otx[160];
     intervals_text(iv, k, itx, sizeof itx);
     /* an analysis whose reachable set is an inner bound (the values that
     ** evaluated inputs reach) publishes a rigorous outer bound beside it,
