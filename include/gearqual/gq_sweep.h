@@ -92,6 +92,7 @@ typedef struct gq_sweep_out {
     double *peak_t_s;            /* n: time of that peak */
     long nsamples;               /* samples reduced */
     long nrhs, nsteps;           /* ARKODE: RHS evaluations, internal steps; LTI: 0, steps */
+    long nfails;                 /* ARKODE: steps rejected by the error test; LTI: 0 */
     /* private: last sample per coordinate */
     double *xl, *vl;
     double tl;
@@ -108,7 +109,9 @@ void gq_sweep_out_free(gq_sweep_out *o);
 ** starts (the restart points of gq_sweep_run_windows). GQ_ENOMEM. */
 int gq_sweep_out_keep_blocks(gq_sweep_out *o, int nblocks, gq_error *err);
 
-/* Fast path: the whole sweep through gq_lti (state reset to rest at t = 0). */
+/* Fast path: the whole sweep through gq_lti (state reset to rest at t = 0).
+** o has the outputs of s: every coordinate, or the s->nsel of gq_lti_select
+** (o's coordinate i is then idx[i]; block states need every coordinate). */
 int gq_sweep_run_lti(const gq_sweep_profile *p, const gq_sweep_grid *g, gq_lti *s,
                      gq_sweep_out *o, gq_error *err);
 
@@ -129,6 +132,15 @@ typedef struct gq_sweep_sys {
 
 int gq_sweep_run_arkode(const gq_sweep_profile *p, const gq_sweep_grid *g,
                         const gq_sweep_sys *sys, gq_sweep_out *o, gq_error *err);
+
+/* One evaluation of the ARKODE path's right-hand side y' = f(t, y) (2n
+** states x, v) in segment seg. rows_per_block: -1 the packed block-sparse
+** product the solver uses (its block height chosen for the CPU), 4 or 8 that
+** product with this block height, 0 the reference with the dense
+** -M^-1 [K C] (dgemv). They agree to round-off (unit test). GQ_EINPUT,
+** GQ_ENOMEM, GQ_ENUMERIC. */
+int gq_sweep_arkode_rhs(const gq_sweep_profile *p, const gq_sweep_sys *sys, int seg, double t_s,
+                        const double *y, double *ydot, int rows_per_block, gq_error *err);
 
 /* The windowed cross-check. The LTI run `full` (made with
 ** gq_sweep_out_keep_blocks) gives the exact state at any grid instant: for

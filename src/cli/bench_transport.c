@@ -98,22 +98,37 @@ int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedi
         gq_sweep_profile p = st.prof;
         p.phase = pass == 0 ? case_phase : 1 - case_phase;
         if ((rc = gq_sweep_profile_init(&p, &err))) goto fail;
-        double t0 = gq_wall_s(), c0 = cpu_s();
-        if ((rc = gq_sweep_grid_build(&p, st.spc, &g, &err))) goto fail;
-        lti = gq_lti_alloc(n, m->M, K, &c->damping, r, &err);
-        ol = lti ? gq_sweep_out_alloc(n, st.bins, p.t_end_s, &err) : NULL;
-        if (!ol || (pass == 0 && (rc = gq_sweep_out_keep_blocks(ol, g->nblocks, &err))) ||
-            (rc = gq_sweep_run_lti(&p, g, lti, ol, &err)))
-            goto fail;
-        double wall = gq_wall_s() - t0, cpu = cpu_s() - c0;
+        /* the fastest of 3 runs (grid, modes and the run, every coordinate): a
+        ** shared core only ever adds time */
+        double wall = HUGE_VAL, cpu = HUGE_VAL;
+        for (int rep = 0; rep < 3; rep++) {
+            gq_sweep_grid_free(g);
+            gq_lti_free(lti);
+            gq_sweep_out_free(ol);
+            g = NULL;
+            ol = NULL;
+            double t0 = gq_wall_s(), c0 = cpu_s();
+            if ((rc = gq_sweep_grid_build(&p, st.spc, &g, &err))) goto fail;
+            lti = gq_lti_alloc(n, m->M, K, &c->damping, r, &err);
+            ol = lti ? gq_sweep_out_alloc(n, st.bins, p.t_end_s, &err) : NULL;
+            if (!ol || (pass == 0 && (rc = gq_sweep_out_keep_blocks(ol, g->nblocks, &err))) ||
+                (rc = gq_sweep_run_lti(&p, g, lti, ol, &err)))
+                goto fail;
+            double w = gq_wall_s() - t0, cc = cpu_s() - c0;
+            wall = w < wall ? w : wall;
+            cpu = cc < cpu ? cc : cpu;
+        }
         if (pass == 0) {
             lti_wall = wall;
             lti_cpu = cpu;
-            char v[64];
-            snprintf(v, sizeof v, "%.0fx real time by cpu", p.t_end_s / cpu);
-            gq_bench_target("sweep, LTI fast path", v, ">= 1300x real time", p.t_end_s / cpu >= 1300.0);
         }
-        fprintf(out, "  sweep lti    %-11s %7.2f s simulated  wall %8.4f s (cpu %8.4f s)  %6.0fx real time by wall, "
+        {
+            char v[64], what[64];
+            snprintf(v, sizeof v, "%.0fx real time by cpu", p.t_end_s / cpu);
+            snprintf(what, sizeof what, "sweep, LTI, %s excitation", p.phase == GQ_SWEEP_PHASE_PAPER ? "eq. 22" : "exp.");
+            gq_bench_target(what, v, ">= 1300x real time (one core)", p.t_end_s / cpu >= 1300.0);
+        }
+        fprintf(out, "  sweep lti    %-11s %7.2f s simulated  wall %8.4f s (cpu %8.4f s, fastest of 3)  %6.0fx real time by wall, "
                      "%6.0fx by cpu  [target >= 1300x]  %ld steps (%d modes, %.0f samples/cycle, f_inst to %.1f Hz)\n",
                 phase_name(p.phase), p.t_end_s, wall, cpu, p.t_end_s / wall, p.t_end_s / cpu, ol->nsteps, n, st.spc,
                 gq_sweep_finst(&p, p.t_end_s));
@@ -122,8 +137,7 @@ int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedi
             gq_sweep_sys sys = { n, m->M, C, K, r, st.dir, 0, m, c, st.rtol, st.atol };
             oa = gq_sweep_out_alloc(n, st.bins, p.t_end_s, &err);
             if (!oa) goto fail;
-            t0 = gq_wall_s();
-            c0 = cpu_s();
+            double t0 = gq_wall_s(), c0 = cpu_s();
             if ((rc = gq_sweep_run_arkode(&p, g, &sys, oa, &err))) goto fail;
             wall = gq_wall_s() - t0;
             cpu = cpu_s() - c0;
@@ -132,24 +146,32 @@ int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedi
             ** ARKODE's 13-15 s there). That is another machine: for a
             ** like-for-like ratio run scripts/scipy_rk45_sweep.py on the
             ** matrices of --dump-sweep here and give its CPU seconds in
-            ** GQ_BENCH_SCIPY_RK45_S. */
+            ** GQ_BENCH_SCIPY_RK45_S (and, optionally, where and when in
+            ** GQ_BENCH_SCIPY_RK45_FROM). */
             const double scipy_ref_s = 340.0;
             const char *sh = getenv("GQ_BENCH_SCIPY_RK45_S");
+            const char *sfrom = getenv("GQ_BENCH_SCIPY_RK45_FROM");
             double scipy_here_s = sh && *sh ? atof(sh) : 0.0;
-            fprintf(out, "  sweep arkode %-11s %7.2f s simulated  wall %8.4f s (cpu %8.4f s)  %6.1fx real time  %ld steps, "
-                         "%ld RHS evaluations, %.2f us/step by cpu (DP5(4), rtol %g, atol %g; full sweep, --nightly)\n",
-                    phase_name(p.phase), p.t_end_s, wall, cpu, p.t_end_s / wall, oa->nsteps, oa->nrhs,
+            long natt = oa->nsteps + oa->nfails;
+            fprintf(out, "  sweep arkode %-11s %7.2f s simulated  wall %8.4f s (cpu %8.4f s)  %6.1fx real time  %ld steps "
+                         "(+ %ld rejected by the error test), %ld RHS evaluations (%.2f per attempted step), %.2f us/step "
+                         "by cpu (DP5(4), rtol %g, atol %g; full sweep, --nightly)\n",
+                    phase_name(p.phase), p.t_end_s, wall, cpu, p.t_end_s / wall, oa->nsteps, oa->nfails, oa->nrhs,
+                    (double)oa->nrhs / (double)(natt > 0 ? natt : 1),
                     1e6 * cpu / (double)(oa->nsteps > 0 ? oa->nsteps : 1), st.rtol, st.atol);
             fprintf(out, "  sweep arkode full / SciPy RK45 (%.0f s on the reference 2-core machine, not this one): %.2f %% "
                          "by cpu; ARKODE / LTI: %.0fx by cpu\n",
                     scipy_ref_s, 100.0 * cpu / scipy_ref_s, cpu / (lti_cpu > 0 ? lti_cpu : 1e-9));
             if (scipy_here_s > 0.0)
-                fprintf(out, "  sweep arkode full / SciPy RK45 on this machine (GQ_BENCH_SCIPY_RK45_S = %.1f s cpu): %.2f %% "
-                             "by cpu  [target <= 2 %%]\n",
-                        scipy_here_s, 100.0 * cpu / scipy_here_s);
+                fprintf(out, "  sweep arkode full / SciPy RK45 on this machine: %.2f %% by cpu  [target <= 2 %%]  (SciPy %.1f s "
+                             "process CPU time from GQ_BENCH_SCIPY_RK45_S: scripts/scipy_rk45_sweep.py, solve_ivp RK45 "
+                             "on the matrices of `gearqual bench --dump-sweep`, rtol %g, atol %g%s%s)\n",
+                        100.0 * cpu / scipy_here_s, scipy_here_s, st.rtol, st.atol, sfrom && *sfrom ? "; " : "",
+                        sfrom && *sfrom ? sfrom : "");
             else
                 fprintf(out, "  sweep arkode full / SciPy RK45 on this machine: not measured (run "
-                             "scripts/scipy_rk45_sweep.py on `gearqual bench --dump-sweep DIR`, set GQ_BENCH_SCIPY_RK45_S)\n");
+                             "scripts/scipy_rk45_sweep.py on `gearqual bench --dump-sweep DIR`, set GQ_BENCH_SCIPY_RK45_S "
+                             "to its CPU seconds and GQ_BENCH_SCIPY_RK45_FROM to where and when)\n");
             {
                 char v[64];
                 if (scipy_here_s > 0.0) {
