@@ -78,14 +78,4 @@ int gq_isfinite(double x);
 #define GQ_PI 3.14159265358979323846
 #define GQ_G0 9.80665 /* standard gravity, m/s^2 */
 
-/* A loop that carries a solver's cost, built for AVX-512 and AVX2 as well
-** where GCC can dispatch at load time (target_clones; the default clone is
-** the portable build). The build is ISO C (-std=c11: no FMA contraction), so
-** element-wise loops give the same bits in every clone. */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
-#define GQ_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"), optimize("O3")))
-#else
-#define GQ_VECTOR_CLONES
-#endif
-
 #endif

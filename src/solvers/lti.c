@@ -27,6 +27,7 @@
 #include <cblas.h>
 #include <lapacke.h>
 
+#include "gq_hot.h"
 #include "gq_solvers.h"
 
 #define NGL 12        /* Gauss-Legendre points per sub-interval */
@@ -312,7 +313,7 @@ int gq_lti_select(gq_lti *s, int nsel, const int *idx, gq_error *err)
     return GQ_OK;
 }
 
-GQ_VECTOR_CLONES
+GQ_HOT
 int gq_lti_run(gq_lti *s, int nsteps, const double *a, const double *da, double *X,
                double *V, gq_error *err)
 {

@@ -300,7 +300,7 @@ static int hermite_extremum(double x0, double v0, double x1, double v1, double h
 **   3. bin min/max, peak and its time from the sample (vectorised).
 ** The order of the updates is that of the plain loop (extremum, then the
 ** sample), so the result is the same as refining every sign change. */
-GQ_VECTOR_CLONES
+GQ_HOT
 static void reduce(gq_sweep_out *o, const double *X, const double *V, int ns, double t0,
                    double h, double t_last)
 {
