@@ -104,10 +104,11 @@ int gq_bench_loadshare_file(FILE *out, const char *model_ini, const char *casedi
         char v[64];
         snprintf(v, sizeof v, "%.3f s CPU, %.3f s wall", cpu_an, t_an);
         gq_bench_target("dynamic load-sharing analysis", v, "< 0.5 s CPU", cpu_an < 0.5);
-        fprintf(out, "  dynamic Floquet bases   %8.3f s  (%.3f s CPU; h and 2h; Tp %.4g s, window %.4g s, %ld RK4 steps "
+        fprintf(out, "  dynamic Floquet bases   %8.3f s  (%.3f s CPU; h and 2h, and h for %d further support reading(s); "
+                "Tp %.4g s, window %.4g s, %ld RK4 steps "
                 "(both bases, both passes), %ld column right-hand sides, |lambda|h %.2f, steady state repeats to "
-                "%.1e; Pi", t_dyn, cpu_dyn, o.parametric_period_s, o.window_s, o.n_steps, o.n_rhs, o.lam_max_h,
-                o.repeat_rel);
+                "%.1e; Pi", t_dyn, cpu_dyn, o.n_bases > 2 ? o.n_bases - 2 : 0, o.parametric_period_s, o.window_s,
+                o.n_steps, o.n_rhs, o.lam_max_h, o.repeat_rel);
         for (int j = 0; j < c->n_stages; j++) fprintf(out, " %.6f", o.pi_max[j]);
         fprintf(out, ")\n");
         fprintf(out, "  dynamic ARKODE shooting %8.3f s  (%.3f s CPU; rtol %.1g, %d window(s) of %.4g s, %ld steps, "
