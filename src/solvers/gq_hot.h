@@ -6,9 +6,8 @@
 ** multiply and an add: every clone rounds exactly as the default one and the
 ** results do not depend on the machine. Off under AddressSanitizer (whose
 ** interceptors and ifunc resolvers do not mix) and for other compilers.
-** GQ_VECTOR_CLONES (gq_core.h) is the same with optimize("O3"): for the
-** ARKODE right-hand side and vector kernels that costs about 20 % more CPU
-** on the full sweep (measured, same results), so these keep -O2.
+** No optimize("O3"): with it the ARKODE right-hand side and vector kernels
+** cost about 20 % more CPU on the full sweep (measured, same results).
 */
 #ifndef GQ_HOT_H
 #define GQ_HOT_H
