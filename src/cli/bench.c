@@ -26,7 +26,7 @@ void gq_bench_target(const char *what, const char *value, const char *target, in
 
 /* The figures that have a target, collected as the modules print them and
 ** repeated at the end beside their targets (met: 1 yes, 0 no, -1 a ratio
-** without a target). */
+** without a target, -2 met on this machine where the target is another's). */
 enum { MAX_TARGETS = 24 };
 static struct { char what[64], value[64], target[80]; int met; } g_targets[MAX_TARGETS];
 static int g_ntargets;
@@ -164,8 +164,10 @@ int gq_cmd_bench(int argc, char **argv)
         fprintf(out, "pipeline   package / sum of stages (run 1): %.3f s / %.3f s = %.2f (< 1: stages overlap on the cores)\n",
                 wall1, stage_sum_s, wall1 / (stage_sum_s > 0 ? stage_sum_s : 1e-9));
         snprintf(v, sizeof v, "%.2f s wall (%.2f s cpu), fastest of 3", best_wall, best_cpu);
+        /* the target is on the reference machine: without this machine's speed against it
+        ** (GQ_BENCH_SCIPY_RK45_S) a wall time here says neither met nor not met */
         gq_bench_target("whole flagship evidence package", v, "< 3 s on a 2-core reference machine",
-                        speed > 0.0 ? -1 : best_wall < 3.0);
+                        speed > 0.0 ? -1 : best_wall >= 3.0 ? 0 : -2);
         if (speed > 0.0) {
             /* assumes the package scales with the machine as SciPy RK45's CPU time does */
             snprintf(v, sizeof v, "%.2f s (%.2f s x %.2f)", best_wall * speed, best_wall, speed);
@@ -184,6 +186,7 @@ int gq_cmd_bench(int argc, char **argv)
                      "measured (set GQ_BENCH_SCIPY_RK45_S to SciPy RK45's seconds here): read the ratios)\n");
     for (int i = 0; i < g_ntargets; i++)
         fprintf(out, "  %-34s %-30s %-40s %s\n", g_targets[i].what, g_targets[i].value, g_targets[i].target,
-                g_targets[i].met < 0 ? "" : g_targets[i].met ? "met" : "NOT met");
+                g_targets[i].met == -2 ? "met here; unknown there (machine speed not measured)"
+                : g_targets[i].met < 0 ? "" : g_targets[i].met ? "met" : "NOT met");
     return 0;
 }
