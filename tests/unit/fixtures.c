@@ -59,6 +59,25 @@ char *gqt_slurp(const char *path, long *n)
     return b;
 }
 
+char *gqt_slurp_must(const char *path, size_t *n)
+{
+    long len = 0;
+    char *b = gqt_slurp(path, &len);
+    ck_assert_msg(b != NULL, "cannot read %s", path);
+    if (n) *n = (size_t)len;
+    return b;
+}
+
+gq_ini *gqt_read_ini(const char *path)
+{
+    gq_ini *ini = NULL;
+    gq_error err;
+    gq_error_clear(&err);
+    int rc = gq_ini_read(path, &ini, &err);
+    ck_assert_msg(rc == GQ_OK, "%s: %s", path, err.msg);
+    return ini;
+}
+
 void gqt_run_package(const char *case_dir, const char *out_dir, const char *only,
                      const char *command_line, gq_pipeline_summary *s)
 {

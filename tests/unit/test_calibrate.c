@@ -15,6 +15,7 @@
 #include <lapacke.h>
 #include <omp.h>
 
+#include "fixtures.h"
 #include "gq_analysis.h"
 #include "gq_calibrate.h"
 #include "gq_case.h"
@@ -389,16 +390,6 @@ END_TEST
 
 /* ------------------------------------------------------------ the case */
 
-static gq_ini *read_ini(const char *path)
-{
-    gq_ini *ini = NULL;
-    gq_error err;
-    gq_error_clear(&err);
-    int rc = gq_ini_read(path, &ini, &err);
-    ck_assert_msg(rc == GQ_OK, "%s: %s", path, err.msg);
-    return ini;
-}
-
 /* A case's calibration inputs: model.ini and expected.ini of dir, the
 ** [calibration] spec and its targets, parsed (each step asserted). */
 typedef struct calib_fx {
@@ -416,9 +407,9 @@ static void fx_open(calib_fx *f, const char *dir)
     gq_error_clear(&err);
     memset(f, 0, sizeof *f);
     snprintf(p, sizeof p, "%s/model.ini", dir);
-    f->ini = read_ini(p);
+    f->ini = gqt_read_ini(p);
     snprintf(p, sizeof p, "%s/expected.ini", dir);
-    f->xini = read_ini(p);
+    f->xini = gqt_read_ini(p);
     f->sp = malloc(sizeof *f->sp);
     ck_assert_ptr_nonnull(f->sp);
     ck_assert_int_eq(gq_calib_spec_parse(f->ini, f->sp, &err), GQ_OK);
@@ -662,7 +653,7 @@ START_TEST(analysis_publishes_parameters)
     const gq_analysis *a = gq_analysis_find("calibration");
     ck_assert_ptr_nonnull(a);
     ck_assert_ptr_nonnull(gq_analysis_find("modal"));
-    gq_ini *ini = read_ini("tests/data/calib/model.ini");
+    gq_ini *ini = gqt_read_ini("tests/data/calib/model.ini");
     gq_error err;
     gq_error_clear(&err);
     gq_case *c = NULL;
@@ -696,7 +687,7 @@ START_TEST(mesh_scale_scales_ishikawa)
 {
     double kmean[2], kcurve[2];
     for (int v = 0; v < 2; v++) {
-        gq_ini *ini = read_ini("tests/data/good/two_stage.ini");
+        gq_ini *ini = gqt_read_ini("tests/data/good/two_stage.ini");
         gq_error err;
         gq_error_clear(&err);
         if (v == 1) ck_assert_int_eq(gq_ini_add(ini, "stage.1", "mesh_scale", "0.25", 999, &err), GQ_OK);

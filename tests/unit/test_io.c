@@ -17,6 +17,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "fixtures.h"
 #include "gq_io.h"
 #include "gq_modal.h"
 
@@ -47,21 +48,6 @@ static void put_file(const char *path, const char *text, size_t n)
     ck_assert_ptr_nonnull(f);
     ck_assert_uint_eq(fwrite(text, 1, n, f), n);
     fclose(f);
-}
-
-/* Whole file into a NUL-terminated buffer (caller frees). */
-static char *slurp(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    ck_assert_msg(f != NULL, "cannot open %s", path);
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *b = malloc((size_t)n + 1);
-    ck_assert_uint_eq(fread(b, 1, (size_t)n, f), (size_t)n);
-    b[n] = 0;
-    fclose(f);
-    return b;
 }
 
 /* ---- SHA-256 ------------------------------------------------------------ */
@@ -146,7 +132,7 @@ START_TEST(test_sha256_file_and_manifest)
     /* Rewriting does not list the manifest itself. */
     ck_assert_int_eq(gq_io_write_manifest(dir, &err), GQ_OK);
     snprintf(q, sizeof q, "%s/MANIFEST.sha256", dir);
-    char *m = slurp(q);
+    char *m = gqt_slurp_must(q, NULL);
     char expect[2048];
     char h_b[65], h_z[65], h_e[65];
     gq_io_sha256_hex("x\n", 2, h_b);
@@ -193,15 +179,15 @@ START_TEST(test_csv)
     ck_assert_int_eq(gq_io_write_data_csv(data, r, &err), GQ_OK);
     char p[400];
     snprintf(p, sizeof p, "%s/sweep.curve.csv", data);
-    char *t = slurp(p);
+    char *t = gqt_slurp_must(p, NULL);
     ck_assert_str_eq(t, "t [s],\"x, y [m]\"\n0,1.5\n0.001,2.25\n0.002,-1e-12\n");
     free(t);
     snprintf(p, sizeof p, "%s/modal.shapes_unit.csv", data);
-    t = slurp(p);
+    t = gqt_slurp_must(p, NULL);
     ck_assert_str_eq(t, "row,col_1,col_2\ns1.x_s,0.6,-0.8\n\"s1.\"\"q\"\"\",0.8,0.6\n");
     free(t);
     snprintf(p, sizeof p, "%s/a.named.csv", data);
-    t = slurp(p);
+    t = gqt_slurp_must(p, NULL);
     ck_assert_str_eq(t, "f [Hz]\n3.14159265\n2\n");   /* %.9g */
     free(t);
     snprintf(p, sizeof p, "%s/a.vec.csv", data);
@@ -324,7 +310,7 @@ START_TEST(test_junit)
     gq_error err;
     gq_error_clear(&err);
     ck_assert_int_eq(gq_io_write_junit(p, cs, k, &err), GQ_OK);
-    char *x = slurp(p);
+    char *x = gqt_slurp_must(p, NULL);
     ck_assert_int_eq(xml_count(x, "testcase"), 4);
     ck_assert_int_eq(xml_count(x, "failure"), 2);
     ck_assert_int_eq(xml_count(x, "skipped"), 1);
@@ -342,7 +328,7 @@ START_TEST(test_junit)
     snprintf(k->c[1].unit, sizeof k->c[1].unit, "-");
     snprintf(k->c[1].tol_desc, sizeof k->c[1].tol_desc, "MAC >= 0.9");
     ck_assert_int_eq(gq_io_write_junit(p, cs, k, &err), GQ_OK);
-    x = slurp(p);
+    x = gqt_slurp_must(p, NULL);
     ck_assert_ptr_nonnull(strstr(x, "message=\"FAIL: computed 0.5 - outside MAC &gt;= 0.9 (ref order 2"));
     free(x);
     /* The checker itself rejects broken XML. */
@@ -352,7 +338,7 @@ START_TEST(test_junit)
     /* No checks: still a valid document, and never green: one failing test case */
     gq_checks empty = { 0 };
     ck_assert_int_eq(gq_io_write_junit(p, NULL, &empty, &err), GQ_OK);
-    x = slurp(p);
+    x = gqt_slurp_must(p, NULL);
     ck_assert_int_eq(xml_count(x, "testcase"), 1);
     ck_assert_ptr_nonnull(strstr(x, "<failure type=\"NO CHECKS\""));
     ck_assert_int_eq(xml_count(x, "testsuite"), 1);

@@ -32,6 +32,7 @@
 
 #include <lapacke.h>
 
+#include "fixtures.h"
 #include "gq_analysis.h"
 #include "gq_case.h"
 #include "gq_check.h"
@@ -61,21 +62,6 @@ static void rm_rf(const char *dir)
     char cmd[300];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     ck_assert_int_eq(system(cmd), 0);
-}
-
-static char *slurp(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    ck_assert_ptr_nonnull(f);
-    fseek(f, 0, SEEK_END);
-    long len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *b = malloc((size_t)len + 1);
-    ck_assert_int_eq((long)fread(b, 1, (size_t)len, f), len);
-    fclose(f);
-    b[len] = 0;
-    *n = (size_t)len;
-    return b;
 }
 
 static void spit(const char *path, const void *data, size_t n)
@@ -116,7 +102,7 @@ static void assert_clear_error(const gq_error *err, const char *file, const char
 START_TEST(t_every_prefix_of_a_case)
 {
     size_t n;
-    char *text = slurp(LP3 "/model.ini", &n);
+    char *text = gqt_slurp_must(LP3 "/model.ini", &n);
     int n_fail = 0, n_ok = 0, n_line = 0;
     for (size_t cut = 0; cut < n; cut++) {
         gq_ini *ini = NULL;
@@ -184,7 +170,7 @@ START_TEST(t_binary_files)
     }
     /* the case written as UTF-16LE with a BOM (an editor's "Unicode") */
     size_t n;
-    char *text = slurp(LP3 "/model.ini", &n);
+    char *text = gqt_slurp_must(LP3 "/model.ini", &n);
     unsigned char *u16 = malloc(2 * n + 2);
     u16[0] = 0xFF;
     u16[1] = 0xFE;
@@ -240,7 +226,7 @@ START_TEST(t_special_files)
     ck_assert_ptr_null(ini);
     /* legal but large: 3.5 MiB of comments around the case reads fine */
     size_t n;
-    char *text = slurp(LP3 "/model.ini", &n);
+    char *text = gqt_slurp_must(LP3 "/model.ini", &n);
     size_t big = 3500u * 1024;
     char *t = malloc(big + n + 1);
     for (size_t i = 0; i < big; i++) t[i] = (i % 80 == 79) ? '\n' : ';';
@@ -285,7 +271,7 @@ static void make_case(const char *dir, const void *model, size_t n)
     snprintf(p, sizeof p, "%s/model.ini", dir);
     spit(p, model, n);
     size_t m;
-    char *x = slurp(LP3 "/expected.ini", &m);
+    char *x = gqt_slurp_must(LP3 "/expected.ini", &m);
     snprintf(p, sizeof p, "%s/expected.ini", dir);
     spit(p, x, m);
     free(x);
@@ -372,7 +358,7 @@ START_TEST(t_failed_run_keeps_previous_package)
     ck_assert_ptr_nonnull(strstr(before, "results.json"));
     /* truncated, binary, and a case with an unknown key, into the same OUT */
     size_t n;
-    char *text = slurp(LP3 "/model.ini", &n);
+    char *text = gqt_slurp_must(LP3 "/model.ini", &n);
     const char *bad_variants[3];
     char unknown[8192];
     snprintf(unknown, sizeof unknown, "%s\n[stage.1.extra]\nfoo = 1\n", text);
@@ -553,7 +539,7 @@ START_TEST(t_nan_never_stored)
     snprintf(p, sizeof p, "%s/results.json", dir);
     ck_assert_int_eq(gq_io_write_results_json(p, NULL, r, k, NULL, &err), GQ_OK);
     size_t n;
-    char *text = slurp(p, &n);
+    char *text = gqt_slurp_must(p, &n);
     for (size_t i = 0; i < n; i++) text[i] = (char)tolower((unsigned char)text[i]);
     ck_assert_ptr_null(strstr(text, "nan"));
     ck_assert_ptr_null(strstr(text, "inf"));

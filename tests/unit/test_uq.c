@@ -23,6 +23,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "fixtures.h"
 #include "gq_analysis.h"
 #include "gq_calibrate.h"
 #include "gq_case.h"
@@ -34,31 +35,6 @@
 #define UQ_DIR "tests/data/uq"
 #define SIGMA 0.1
 #define N_STIFF 9   /* the first 9 [calibration.*] of tests/data/uq are stiffnesses, the rest masses */
-
-static char *slurp(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    ck_assert_msg(f != NULL, "cannot open %s", path);
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *b = malloc((size_t)n + 1);
-    ck_assert_ptr_nonnull(b);
-    ck_assert_int_eq(fread(b, 1, (size_t)n, f), (size_t)n);
-    b[n] = 0;
-    fclose(f);
-    return b;
-}
-
-static gq_ini *read_ini(const char *path)
-{
-    gq_ini *ini = NULL;
-    gq_error err;
-    gq_error_clear(&err);
-    int rc = gq_ini_read(path, &ini, &err);
-    ck_assert_msg(rc == GQ_OK, "%s: %s", path, err.msg);
-    return ini;
-}
 
 /* Natural frequencies of a model text (ascending), into f (n). */
 static int freqs_of_text(const char *text, double *f, int nmax)
@@ -88,7 +64,7 @@ static int freqs_of_text(const char *text, double *f, int nmax)
 /* The calibration analysis' first-order u_input of the frequencies. */
 static const gq_value *first_order(gq_results **res_out)
 {
-    gq_ini *ini = read_ini(UQ_DIR "/model.ini");
+    gq_ini *ini = gqt_read_ini(UQ_DIR "/model.ini");
     gq_error err;
     gq_error_clear(&err);
     gq_case *c = NULL;
@@ -116,7 +92,7 @@ static const gq_value *first_order(gq_results **res_out)
 ** the propagated u_input is f SIGMA / 2 (the common factor), to 3e-4. */
 START_TEST(first_order_against_homogeneity)
 {
-    gq_ini *ini = read_ini(UQ_DIR "/model.ini");
+    gq_ini *ini = gqt_read_ini(UQ_DIR "/model.ini");
     gq_calib_spec *sp = malloc(sizeof *sp);
     gq_error err;
     gq_error_clear(&err);
@@ -159,8 +135,8 @@ END_TEST
 ** the posterior's correlation (every stiffness moves with the others). */
 START_TEST(sampled_converges_to_first_order)
 {
-    gq_ini *ini = read_ini(UQ_DIR "/model.ini");
-    char *base = slurp(UQ_DIR "/model.ini");
+    gq_ini *ini = gqt_read_ini(UQ_DIR "/model.ini");
+    char *base = gqt_slurp_must(UQ_DIR "/model.ini", NULL);
     gq_study *s = calloc(1, sizeof *s);
     ck_assert_ptr_nonnull(s);
     snprintf(s->name, sizeof s->name, "uqt");
