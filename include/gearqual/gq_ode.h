@@ -38,6 +38,17 @@ int gq_ode_reset(gq_ode *o, double t0_s, const double *y0, gq_error *err);
 /* Integrate to tout (interpolated output); y receives the state at tout.
 ** GQ_ESOLVER when ARKODE fails (message names ARKODE's flag and the time). */
 int gq_ode_advance(gq_ode *o, double tout_s, double *y, gq_error *err);
+/* The right-hand side itself returns 1 (recoverable) when a derivative is
+** not finite, so the object does not scan ydot after every call (it does by
+** default: a NaN would otherwise pass ARKODE's error test). */
+void gq_ode_rhs_checks_finite(gq_ode *o);
+/* For a right-hand side that evaluates its inputs ahead for the stages of a
+** step: the step ARKODE is taking (valid inside the right-hand side), and
+** the stage abscissae c_i of the method (stage i at t_n + c_i h, computed by
+** ARKODE as t_n + c_i * h): up to max of them into c, the number of stages
+** returned (0 on failure). */
+double gq_ode_current_step(const gq_ode *o);
+int gq_ode_stage_times(const gq_ode *o, double *c, int max);
 /* Counters since alloc. */
 long gq_ode_num_rhs(const gq_ode *o);
 long gq_ode_num_steps(const gq_ode *o);

@@ -57,6 +57,12 @@ int gq_sweep_profile_init(gq_sweep_profile *p, gq_error *err);
 ** receives da/dt in m/s^3. */
 double gq_sweep_accel_seg(const gq_sweep_profile *p, int seg, double t_s, double *da);
 
+/* a(t) of segment seg at m times t_s[] into a[] (no derivative), several at
+** once with glibc's vector sin, cos and expm1 where the CPU has AVX2 or
+** AVX-512: the same formulas, equal to gq_sweep_accel_seg within the
+** rounding of the phase (the ARKODE path evaluates a step's stage times so). */
+void gq_sweep_accel_seg_batch(const gq_sweep_profile *p, int seg, int m, const double *t_s, double *a);
+
 /* Base acceleration at t with segment lookup (0 outside [0, t_end)). */
 double gq_sweep_accel(const gq_sweep_profile *p, double t_s, double *da);
 
@@ -134,13 +140,13 @@ int gq_sweep_run_arkode(const gq_sweep_profile *p, const gq_sweep_grid *g,
                         const gq_sweep_sys *sys, gq_sweep_out *o, gq_error *err);
 
 /* One evaluation of the ARKODE path's right-hand side y' = f(t, y) (2n
-** states x, v) in segment seg. rows_per_block: -1 the packed block-sparse
-** product the solver uses (its block height chosen for the CPU), 4 or 8 that
-** product with this block height, 0 the reference with the dense
+** states x, v) in segment seg. vector_width: -1 the packed product the
+** solver uses (its vector width chosen for the CPU), 4 or 8 that product with
+** this width (the same bits either way), 0 the reference with the dense
 ** -M^-1 [K C] (dgemv). They agree to round-off (unit test). GQ_EINPUT,
 ** GQ_ENOMEM, GQ_ENUMERIC. */
 int gq_sweep_arkode_rhs(const gq_sweep_profile *p, const gq_sweep_sys *sys, int seg, double t_s,
-                        const double *y, double *ydot, int rows_per_block, gq_error *err);
+                        const double *y, double *ydot, int vector_width, gq_error *err);
 
 /* The windowed cross-check. The LTI run `full` (made with
 ** gq_sweep_out_keep_blocks) gives the exact state at any grid instant: for

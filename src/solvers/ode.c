@@ -44,6 +44,7 @@ struct gq_ode {
     void *mem;           /* ERKStep memory */
     double t_s;          /* time of the last returned state */
     double rtol, atol;   /* the error weights' tolerances (ode_ewt) */
+    int rhs_checks;      /* f reports non-finite derivatives itself (gq_ode_rhs_checks_finite) */
     char last_msg[512];  /* last message of ARKODE's error handler */
 };
 
@@ -141,39 +142,56 @@ static realtype k_maxnorm(N_Vector x)
     for (sunindextype i = 0; i < n; i++) m = fabs(xd[i]) > m ? fabs(xd[i]) : m;
     return m;
 }
+/* z = sum_j c_j X_j, the terms in order as SUNDIALS' own (z = c_0 X_0, then
+** z += c_j X_j), in one pass over z: a panel of KP vectors of 8 doubles of z
+** is held in registers while every term is added. Terms with c_j == 0 are
+** skipped (the Dormand-Prince table has four; adding +-0 c_j X_j would
+** change nothing). z may be any X_j: a panel reads every term before it is
+** stored. */
+typedef double kv8 __attribute__((vector_size(64)));
+#define KP 4
+#define KV_TERMS(NV)                                                                                     \
+    for (int j = 1; j < nv; j++) {                                                                       \
+        if (c[j] == 0.0) continue;                                                                       \
+        const realtype *xj = VD(X[j]) + i0;                                                              \
+        const realtype cj = c[j];                                                                        \
+        _Pragma("GCC unroll 8") for (int q = 0; q < NV; q++)                                             \
+        {                                                                                                \
+            kv8 t;                                                                                       \
+            memcpy(&t, xj + 8 * q, sizeof t);                                                            \
+            s[q] += cj * t;                                                                              \
+        }                                                                                                \
+    }
 GQ_HOT static int k_linearcombination(int nv, realtype *c, N_Vector *X, N_Vector z)
 {
-    realtype *restrict zd = VD(z);
-    sunindextype n = VN(z);
+    realtype *zd = VD(z);
+    const sunindextype n = VN(z);
     if (nv < 1) return -1;
-    int j = 1;
-    if (X[0] == z) {
-        if (c[0] != 1.0)
-            SIMD
-            for (sunindextype i = 0; i < n; i++) zd[i] *= c[0];
-    } else if (nv >= 2) { /* first two terms in one pass */
-        const realtype *restrict x0 = VD(X[0]), *restrict x1 = VD(X[1]);
-        const realtype c0 = c[0], c1 = c[1];
-        SIMD
-        for (sunindextype i = 0; i < n; i++) zd[i] = c0 * x0[i] + c1 * x1[i];
-        j = 2;
-    } else {
-        const realtype *restrict x0 = VD(X[0]);
-        SIMD
-        for (sunindextype i = 0; i < n; i++) zd[i] = c[0] * x0[i];
+    const realtype c0 = c[0];
+    sunindextype i0 = 0;
+    for (; i0 + 8 * KP <= n; i0 += 8 * KP) {
+        kv8 s[KP];
+        const realtype *x0 = VD(X[0]) + i0;
+        _Pragma("GCC unroll 8") for (int q = 0; q < KP; q++)
+        {
+            memcpy(&s[q], x0 + 8 * q, sizeof s[q]);
+            s[q] *= c0;
+        }
+        KV_TERMS(KP)
+        memcpy(zd + i0, s, sizeof s);
     }
-    for (; j + 3 < nv; j += 4) { /* four terms per pass over z */
-        const realtype *restrict a = VD(X[j]), *restrict b = VD(X[j + 1]), *restrict e = VD(X[j + 2]),
-                       *restrict f = VD(X[j + 3]);
-        const realtype ca = c[j], cb = c[j + 1], ce = c[j + 2], cf = c[j + 3];
-        SIMD
-        for (sunindextype i = 0; i < n; i++) zd[i] += ca * a[i] + cb * b[i] + ce * e[i] + cf * f[i];
+    for (; i0 + 8 <= n; i0 += 8) {
+        kv8 s[1];
+        memcpy(&s[0], VD(X[0]) + i0, sizeof s[0]);
+        s[0] *= c0;
+        KV_TERMS(1)
+        memcpy(zd + i0, s, sizeof s);
     }
-    for (; j < nv; j++) {
-        const realtype *restrict a = VD(X[j]);
-        const realtype ca = c[j];
-        SIMD
-        for (sunindextype i = 0; i < n; i++) zd[i] += ca * a[i];
+    for (; i0 < n; i0++) {
+        realtype t = c0 * VD(X[0])[i0];
+        for (int j = 1; j < nv; j++)
+            if (c[j] != 0.0) t += c[j] * VD(X[j])[i0];
+        zd[i0] = t;
     }
     return 0;
 }
@@ -233,7 +251,7 @@ static int ode_rhs(realtype t, N_Vector y, N_Vector ydot, void *user_data)
     gq_ode *o = (gq_ode *)user_data;
     double *yd = N_VGetArrayPointer(ydot);
     int rc = o->f((double)t, N_VGetArrayPointer(y), yd, o->user);
-    if (rc != 0) return rc;
+    if (rc != 0 || o->rhs_checks) return rc;
     return all_finite(yd, o->n) ? 0 : 1;
 }
 
@@ -432,6 +450,26 @@ int gq_ode_advance(gq_ode *o, double tout_s, double *y, gq_error *err)
     o->t_s = (double)tret;
     memcpy(y, N_VGetArrayPointer(o->y), (size_t)o->n * sizeof(double));
     return GQ_OK;
+}
+
+void gq_ode_rhs_checks_finite(gq_ode *o)
+{
+    if (o) o->rhs_checks = 1;
+}
+
+double gq_ode_current_step(const gq_ode *o)
+{
+    realtype h = 0.0;
+    if (o && o->mem) ERKStepGetCurrentStep(o->mem, &h);
+    return (double)h;
+}
+
+int gq_ode_stage_times(const gq_ode *o, double *c, int max)
+{
+    ARKodeButcherTable B = NULL;
+    if (!o || !o->mem || ERKStepGetCurrentButcherTable(o->mem, &B) != ARK_SUCCESS || !B) return 0;
+    for (int i = 0; i < B->stages && i < max; i++) c[i] = (double)B->c[i];
+    return B->stages;
 }
 
 long gq_ode_num_rhs(const gq_ode *o)

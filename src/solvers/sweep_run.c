@@ -92,6 +92,99 @@ double gq_sweep_accel_seg(const gq_sweep_profile *p, int seg, double t, double *
     return a;
 }
 
+/* ---- a(t) at up to 8 times at once ---------------------------------------- */
+/*
+** The same formulas as gq_sweep_accel_seg, with sin, cos and expm1 from
+** glibc's vector math library (libmvec, part of libc6 and linked through
+** -lm: 8 doubles per call on AVX-512, 4 on AVX2; its functions are within
+** 4 ulp, measured within 2 ulp of libm's on the sweep's phases up to
+** 2.6e4 rad), and exp(k t) formed as 1 + expm1(k t). The phase's own
+** rounding (an ulp of phi, 4e-12 rad at the end of the flagship's sweep)
+** bounds both evaluations alike, so the two agree to about that (unit
+** test). Elsewhere (other compilers or CPUs) the scalar libm calls.
+*/
+enum { MV_SIN, MV_COS, MV_EXPM1 };
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#include <immintrin.h>
+#pragma GCC push_options
+#pragma GCC target("avx512f")
+__m512d _ZGVeN8v_sin(__m512d);
+__m512d _ZGVeN8v_cos(__m512d);
+__m512d _ZGVeN8v_expm1(__m512d);
+static void mv8(int fn, const double *x, double *y)
+{
+    __m512d v = _mm512_loadu_pd(x);
+    v = fn == MV_SIN ? _ZGVeN8v_sin(v) : fn == MV_COS ? _ZGVeN8v_cos(v) : _ZGVeN8v_expm1(v);
+    _mm512_storeu_pd(y, v);
+}
+#pragma GCC pop_options
+#pragma GCC push_options
+#pragma GCC target("avx2")
+__m256d _ZGVdN4v_sin(__m256d);
+__m256d _ZGVdN4v_cos(__m256d);
+__m256d _ZGVdN4v_expm1(__m256d);
+static void mv4(int fn, const double *x, double *y)
+{
+    __m256d v = _mm256_loadu_pd(x);
+    v = fn == MV_SIN ? _ZGVdN4v_sin(v) : fn == MV_COS ? _ZGVdN4v_cos(v) : _ZGVdN4v_expm1(v);
+    _mm256_storeu_pd(y, v);
+}
+#pragma GCC pop_options
+static int mv_width(void)
+{
+    static int w = -1;
+    if (w < 0) {
+        __builtin_cpu_init();
+        w = __builtin_cpu_supports("avx512f") ? 8 : __builtin_cpu_supports("avx2") ? 4 : 0;
+    }
+    return w;
+}
+#else
+static int mv_width(void) { return 0; }
+#endif
+
+/* y[k] = fn(x[k]) for k < 8 */
+static void mv_apply(int fn, const double *x, double *y)
+{
+    switch (mv_width()) {
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+    case 8: mv8(fn, x, y); return;
+    case 4: mv4(fn, x, y); mv4(fn, x + 4, y + 4); return;
+#endif
+    default:
+        for (int k = 0; k < 8; k++) y[k] = fn == MV_SIN ? sin(x[k]) : fn == MV_COS ? cos(x[k]) : expm1(x[k]);
+    }
+}
+
+void gq_sweep_accel_seg_batch(const gq_sweep_profile *p, int seg, int m, const double *t_s, double *a)
+{
+    const double k = kappa(p), w0 = 2.0 * GQ_PI * p->f_low_hz, L = p->seg_level[seg];
+    const int disp = p->seg_kind[seg] != GQ_SWEEP_ACCEL, paper = p->phase == GQ_SWEEP_PHASE_PAPER;
+    for (int k0 = 0; k0 < m; k0 += 8) {
+        int mm = m - k0 < 8 ? m - k0 : 8;
+        double x[8], em[8], ph0[8], ph1[8], ph2[8], sn[8], cs[8];
+        for (int q = 0; q < 8; q++) x[q] = k * t_s[k0 + (q < mm ? q : 0)];
+        mv_apply(MV_EXPM1, x, em);
+        for (int q = 0; q < 8; q++) {
+            double t = t_s[k0 + (q < mm ? q : 0)], w = w0 * (1.0 + em[q]);
+            if (paper) { /* eq. 22 as printed */
+                ph0[q] = w * t;
+                ph1[q] = w * (1.0 + k * t);
+                ph2[q] = w * k * (2.0 + k * t);
+            } else {
+                ph0[q] = w0 * em[q] / k;
+                ph1[q] = w;
+                ph2[q] = w * k;
+            }
+        }
+        mv_apply(MV_SIN, ph0, sn);
+        if (disp) mv_apply(MV_COS, ph0, cs);
+        for (int q = 0; q < mm; q++)
+            a[k0 + q] = disp ? L * (ph2[q] * cs[q] - ph1[q] * ph1[q] * sn[q]) : L * sn[q];
+    }
+}
+
 double gq_sweep_accel(const gq_sweep_profile *p, double t, double *da)
 {
     if (t < 0.0 || t >= p->t_end_s) {
@@ -421,33 +514,43 @@ done:
 /* ---- ARKODE path ----------------------------------------------------------- */
 /*
 ** The right-hand side y' = [v; B y - r a(t)] with B = -M^-1 [K C] (n x 2n) is
-** applied by a packed block-sparse product instead of a dense dgemv: M is
-** diagonal in the lumped models, so B's stiffness half keeps K's sparsity
-** (the two stages are blocks; in the flagship 376 of 1296 entries are
-** non-zero), while the damping half is dense (modal damping). B is cut into
-** row blocks of 4 or 8 rows; each block keeps only the columns whose chunk
-** is not all zero, values packed (ark_op). With 8-row blocks (AVX-512) a
-** damping half that is at least 3/4 non-zero is kept apart as dense tiles of
-** ARK_TR rows instead, which need no column index and load each rate once
-** per 12 rows. Skipping exact zeros changes no term; the sum per row runs
-** over interleaved chains (the loop is then bound by loads, not by the
-** latency of one accumulator), so it differs from dgemv's order only by
-** round-off. Any matrix is a valid input. ark_rhs_dense is the reference of
-** the unit test.
+** applied by a packed product instead of a dense dgemv. B's rows are cut into
+** granules of ARK_G = 8 rows and panels of at most ARK_PG granules; in each
+** panel every column that is not all zero there is kept with the span of
+** granules that holds its non-zeros, and columns of the same span form a
+** group (in order of first appearance): M is diagonal in the lumped models,
+** so the stiffness half keeps K's structure (the two stages: in the
+** flagship two groups of 18 columns over 3 of the 5 granules) while the
+** damping half (modal damping) is one dense group. A group is a dense
+** panel of rows x columns, swept column by column with the whole row span
+** held in vector registers (one broadcast of y_j per column, no index per
+** row block): the form that keeps the multiply and add units busy without
+** a reduction. Each row's sum is one chain over its groups' columns in
+** order, so the vector width (8 on AVX-512, 4 otherwise) changes nothing:
+** the result is the same bits on every machine and in every clone, and
+** differs from dgemv's order only by round-off. Entries skipped are exact
+** zeros, and the zeros a group carries add +-0. Any matrix is a valid input;
+** ark_rhs_dense is the reference of the unit test.
 */
 
-typedef struct {
-    int rb;        /* rows per block, 4 or 8 */
-    int nblk;      /* ceil(n / rb) */
-    int *cstart;   /* nblk + 1: block b's chunks are cstart[b] .. cstart[b+1]-1 */
-    int *col;      /* column of y of each chunk */
-    double *val;   /* rb values per chunk (rows past n are 0) */
-    int ntile;     /* > 0: the rate columns h .. nc-1 are not in the chunks but dense, in tiles of ARK_TR rows */
-    int h, nc;
-    double *D;     /* ntile x (nc - h) x ARK_TR, rows past n 0 */
-} ark_op;
+#define ARK_G 8  /* rows per granule */
+#define ARK_PG 6 /* granules per panel at most: 6 x 8 doubles in registers */
 
-#define ARK_TR 12 /* rows of a dense tile */
+typedef struct {
+    int r0;        /* first row (a multiple of ARK_G) */
+    int nv;        /* vectors of the panel's width per column */
+    int ncol;
+    int *col;      /* column of y of each */
+    double *val;   /* ncol x (nv x vw) values, rows past n 0; 64-byte aligned */
+} ark_grp;
+
+typedef struct {
+    int vw;        /* doubles per vector: 8 or 4 */
+    int ngrp;
+    ark_grp *grp;
+    int nrow;      /* rows rounded up to granules */
+    double *acc;   /* ngrp x nrow: each group's sums (64-byte aligned) */
+} ark_op;
 
 typedef struct {
     const gq_sweep_profile *p;
@@ -457,20 +560,23 @@ typedef struct {
     ark_op op;      /* B packed (see above) */
     double *minvb;  /* running: n x n_mesh, M^-1 b_m */
     double *rcur;   /* running: r(t) */
-    /* a(t) of the last call: the stages c = 1 of Dormand-Prince (6th, 7th)
-    ** share t, and an exact repeat of (seg, t) gives the same value */
-    double a_t, a_val;
-    int a_seg;
+    /* a(t) at the stage times of the step ARKODE is taking (ark_accel): the
+    ** method's abscissae c, the times and values evaluated, the start of
+    ** the step they belong to and of the one after it, the stop time */
+    gq_ode *ode;
+    int nc;
+    double c[8];
+    int st_n;
+    double st_t[8], st_a[8];
+    double tn, tn_next, tstop;
 } ark_user;
 
-/* Rows per block: 8 (one AVX-512 vector) where the CPU has AVX-512, else 4
-** (one AVX2 vector). Measured on the flagship's 36 x 72 operator (one
-** core of the 2-core CI-like machine): 8 rows with AVX-512 about 0.17 us a
-** product and 0.13 us with the damping half as 12-row tiles, 4 rows 0.19 us
-** with either AVX2 or AVX-512, 8 rows with AVX2 0.37 us (dgemv 0.22 us). The two heights group
-** the terms of a row differently: results differ by round-off between such
-** machines (as OpenBLAS's CPU-specific kernels already make them). */
-static int ark_rows_per_block(void)
+/* Doubles per vector: 8 (one AVX-512 register) where the CPU has AVX-512,
+** else 4 (one AVX2 register). Measured on the flagship's 36 x 72 operator
+** (one core of the 2-core CI-like machine, AVX-512): 8 about 65 ns a
+** product, 4 about 115 ns; the earlier block-sparse form 150 ns, dgemv
+** 220 ns. Both widths give the same bits. */
+static int ark_vector_width(void)
 {
 #if defined(__GNUC__) && defined(__x86_64__)
     __builtin_cpu_init();
@@ -482,142 +588,141 @@ static int ark_rows_per_block(void)
 
 static void ark_op_free(ark_op *op)
 {
-    free(op->cstart);
-    free(op->col);
-    free(op->val);
-    free(op->D);
+    for (int g = 0; g < op->ngrp; g++) {
+        free(op->grp[g].col);
+        free(op->grp[g].val);
+    }
+    free(op->grp);
+    free(op->acc);
     memset(op, 0, sizeof *op);
 }
 
-/* Pack the n x nc column-major A (leading dimension n) into op with rb rows
-** per block; for rb = 8 a dense second half of the columns (>= 3/4 non-zero)
-** goes to tiles instead. GQ_ENOMEM. */
-static int ark_op_build(int n, int nc, const double *A, int rb, ark_op *op)
+static double *ark_alloc64(size_t n)
 {
-    memset(op, 0, sizeof *op);
-    op->rb = rb;
-    op->nblk = (n + rb - 1) / rb;
-    size_t cap = (size_t)op->nblk * (size_t)nc;
-    op->cstart = malloc((size_t)(op->nblk + 1) * sizeof *op->cstart);
-    op->col = malloc((cap > 0 ? cap : 1) * sizeof *op->col);
-    op->val = calloc((cap > 0 ? cap : 1) * (size_t)rb, sizeof *op->val);
-    if (!op->cstart || !op->col || !op->val) {
-        ark_op_free(op);
-        return GQ_ENOMEM;
-    }
-    int k = 0, h = nc / 2, nzr = 0;
-    for (size_t e = (size_t)h * n; e < (size_t)nc * n; e++) nzr += A[e] != 0.0;
-    if (rb == 8 && 4 * (size_t)nzr >= 3 * (size_t)(nc - h) * n) { /* dense rate half */
-        op->ntile = (n + ARK_TR - 1) / ARK_TR;
-        op->h = h;
-        op->nc = nc;
-        op->D = calloc((size_t)op->ntile * (size_t)(nc - h) * ARK_TR, sizeof *op->D);
-        if (!op->D) {
-            ark_op_free(op);
-            return GQ_ENOMEM;
-        }
-        for (int t = 0; t < op->ntile; t++)
-            for (int j = h; j < nc; j++)
-                for (int i = 0; i < ARK_TR && t * ARK_TR + i < n; i++)
-                    op->D[((size_t)t * (nc - h) + (j - h)) * ARK_TR + i] = A[t * ARK_TR + i + (size_t)j * n];
-    }
-    int jend = op->ntile > 0 ? h : nc;
-    for (int b = 0; b < op->nblk; b++) {
-        op->cstart[b] = k;
-        int r0 = b * rb, r1 = r0 + rb < n ? r0 + rb : n;
-        for (int j = 0; j < jend; j++) {
-            int nz = 0;
-            for (int i = r0; i < r1; i++) nz |= A[i + (size_t)j * n] != 0.0;
-            if (!nz) continue;
-            op->col[k] = j;
-            for (int i = r0; i < r1; i++) op->val[(size_t)k * rb + (i - r0)] = A[i + (size_t)j * n];
-            k++;
-        }
-    }
-    op->cstart[op->nblk] = k;
-    return GQ_OK;
+    void *p = NULL;
+    if (posix_memalign(&p, 64, (n > 0 ? n : 1) * sizeof(double))) return NULL;
+    memset(p, 0, (n > 0 ? n : 1) * sizeof(double));
+    return p;
 }
 
-/* out = A y - r a over the packed chunks (out and r: n entries), for RB rows
-** per block (a constant, so that each clone keeps the four chains in vector
-** registers). */
-#define ARK_OP_APPLY(NAME, RB)                                                                           \
-    GQ_HOT static void NAME(const ark_op *op, int n, const double *restrict y, const double *restrict r, \
-                            double a, double *restrict out)                                              \
-    {                                                                                                    \
-        const int *restrict col = op->col;                                                               \
-        for (int b = 0; b < op->nblk; b++) {                                                             \
-            double a0[RB] = { 0 }, a1[RB] = { 0 }, a2[RB] = { 0 }, a3[RB] = { 0 };                       \
-            int k = op->cstart[b];                                                                       \
-            const int e = op->cstart[b + 1];                                                             \
-            const double *restrict v = op->val + (size_t)k * RB;                                         \
-            for (; k + 3 < e; k += 4, v += 4 * RB) {                                                     \
-                const double y0 = y[col[k]], y1 = y[col[k + 1]], y2 = y[col[k + 2]], y3 = y[col[k + 3]]; \
-                _Pragma("omp simd") for (int i = 0; i < RB; i++)                                         \
-                {                                                                                        \
-                    a0[i] += v[i] * y0;                                                                  \
-                    a1[i] += v[RB + i] * y1;                                                             \
-                    a2[i] += v[2 * RB + i] * y2;                                                         \
-                    a3[i] += v[3 * RB + i] * y3;                                                         \
-                }                                                                                        \
-            }                                                                                            \
-            for (; k < e; k++, v += RB) {                                                                \
-                const double y0 = y[col[k]];                                                             \
-                _Pragma("omp simd") for (int i = 0; i < RB; i++) a0[i] += v[i] * y0;                     \
-            }                                                                                            \
-            const int r0 = b * RB;                                                                       \
-            if (r0 + RB <= n) {                                                                          \
-                _Pragma("omp simd") for (int i = 0; i < RB; i++) out[r0 + i] =                           \
-                    ((a0[i] + a1[i]) + (a2[i] + a3[i])) - r[r0 + i] * a;                                 \
-            } else {                                                                                     \
-                for (int i = 0; r0 + i < n; i++)                                                         \
-                    out[r0 + i] = ((a0[i] + a1[i]) + (a2[i] + a3[i])) - r[r0 + i] * a;                   \
-            }                                                                                            \
-        }                                                                                                \
-    }
-ARK_OP_APPLY(ark_op_apply4, 4)
-ARK_OP_APPLY(ark_op_apply8, 8)
-
-/* out += the dense rate tiles times y[h .. nc-1] */
-GQ_HOT static void ark_op_tiles(const ark_op *op, int n, const double *restrict y, double *restrict out)
+/* Pack the n x nc column-major A (leading dimension n) into op with vectors of
+** vw doubles (4 or 8). GQ_ENOMEM. */
+static int ark_op_build(int n, int nc, const double *A, int vw, ark_op *op)
 {
-    const int m = op->nc - op->h;
-    const double *restrict yv = y + op->h;
-    for (int t = 0; t < op->ntile; t++) {
-        double c0[ARK_TR] = { 0 }, c1[ARK_TR] = { 0 };
-        const double *restrict d = op->D + (size_t)t * m * ARK_TR;
-        int j = 0;
-        for (; j + 1 < m; j += 2, d += 2 * ARK_TR) {
-            const double y0 = yv[j], y1 = yv[j + 1];
-#pragma omp simd
-            for (int i = 0; i < ARK_TR; i++) {
-                c0[i] += d[i] * y0;
-                c1[i] += d[ARK_TR + i] * y1;
+    memset(op, 0, sizeof *op);
+    op->vw = vw;
+    int ngran = (n + ARK_G - 1) / ARK_G, cap = 0;
+    op->nrow = ngran * ARK_G;
+    int *g0 = malloc((size_t)(nc > 0 ? nc : 1) * sizeof *g0), *g1 = malloc((size_t)(nc > 0 ? nc : 1) * sizeof *g1);
+    if (!g0 || !g1) goto nomem;
+    for (int p0 = 0; p0 < ngran; p0 += ARK_PG) { /* panels */
+        int p1 = p0 + ARK_PG < ngran ? p0 + ARK_PG : ngran;
+        for (int j = 0; j < nc; j++) { /* granule span of column j's non-zeros in the panel */
+            g0[j] = -1;
+            g1[j] = -2;
+            for (int i = p0 * ARK_G; i < p1 * ARK_G && i < n; i++)
+                if (A[i + (size_t)j * n] != 0.0) {
+                    if (g0[j] < 0) g0[j] = i / ARK_G;
+                    g1[j] = i / ARK_G;
+                }
+        }
+        for (int j = 0; j < nc; j++) {
+            if (g0[j] < 0) continue;
+            int dup = 0;
+            for (int k = 0; k < j; k++) dup |= g0[k] == g0[j] && g1[k] == g1[j];
+            if (dup) continue; /* a new span: a group of every column with it */
+            if (op->ngrp == cap) {
+                cap = cap ? 2 * cap : 8;
+                ark_grp *ng = realloc(op->grp, (size_t)cap * sizeof *ng);
+                if (!ng) goto nomem;
+                op->grp = ng;
+            }
+            ark_grp *gr = &op->grp[op->ngrp++];
+            memset(gr, 0, sizeof *gr);
+            gr->r0 = g0[j] * ARK_G;
+            int rows = (g1[j] - g0[j] + 1) * ARK_G;
+            gr->nv = rows / vw;
+            for (int k = j; k < nc; k++) gr->ncol += g0[k] == g0[j] && g1[k] == g1[j];
+            gr->col = malloc((size_t)gr->ncol * sizeof *gr->col);
+            gr->val = ark_alloc64((size_t)gr->ncol * (size_t)rows);
+            if (!gr->col || !gr->val) goto nomem;
+            int q = 0;
+            for (int k = j; k < nc; k++) {
+                if (!(g0[k] == g0[j] && g1[k] == g1[j])) continue;
+                gr->col[q] = k;
+                for (int i = gr->r0; i < gr->r0 + rows && i < n; i++)
+                    gr->val[(size_t)q * rows + (i - gr->r0)] = A[i + (size_t)k * n];
+                q++;
             }
         }
-        for (; j < m; j++, d += ARK_TR) {
-            const double y0 = yv[j];
-#pragma omp simd
-            for (int i = 0; i < ARK_TR; i++) c0[i] += d[i] * y0;
-        }
-        const int r0 = t * ARK_TR;
-        if (r0 + ARK_TR <= n) {
-#pragma omp simd
-            for (int i = 0; i < ARK_TR; i++) out[r0 + i] += c0[i] + c1[i];
-        } else {
-            for (int i = 0; r0 + i < n; i++) out[r0 + i] += c0[i] + c1[i];
-        }
     }
+    free(g0);
+    free(g1);
+    if (!(op->acc = ark_alloc64((size_t)op->nrow))) goto nomem2;
+    return GQ_OK;
+nomem:
+    free(g0);
+    free(g1);
+nomem2:
+    ark_op_free(op);
+    return GQ_ENOMEM;
 }
 
-static void ark_op_apply(const ark_op *op, int n, const double *y, const double *r, double a, double *out)
+/* acc[0 .. NV*W) += sum over the group's columns of val_j y[col_j], column by
+** column (one chain per row), the NV vectors of W doubles in registers. */
+#define ARK_GRP_KERNEL(W, NV)                                                                            \
+    GQ_HOT static void ark_grp_##W##_##NV(const ark_grp *g, const double *restrict y, double *restrict acc) \
+    {                                                                                                    \
+        typedef double vec __attribute__((vector_size(8 * W)));                                          \
+        vec s[NV];                                                                                       \
+        _Pragma("GCC unroll 16") for (int q = 0; q < NV; q++) memcpy(&s[q], acc + q * W, sizeof(vec));  \
+        const vec *restrict v = (const vec *)__builtin_assume_aligned(g->val, 64);                      \
+        const int *restrict col = g->col;                                                                \
+        for (int j = 0; j < g->ncol; j++, v += NV) {                                                     \
+            const double yj = y[col[j]];                                                                 \
+            _Pragma("GCC unroll 16") for (int q = 0; q < NV; q++) s[q] += v[q] * yj;                     \
+        }                                                                                                \
+        _Pragma("GCC unroll 16") for (int q = 0; q < NV; q++) memcpy(acc + q * W, &s[q], sizeof(vec));  \
+    }
+ARK_GRP_KERNEL(8, 1)
+ARK_GRP_KERNEL(8, 2)
+ARK_GRP_KERNEL(8, 3)
+ARK_GRP_KERNEL(8, 4)
+ARK_GRP_KERNEL(8, 5)
+ARK_GRP_KERNEL(8, 6)
+ARK_GRP_KERNEL(4, 2)
+ARK_GRP_KERNEL(4, 4)
+ARK_GRP_KERNEL(4, 6)
+ARK_GRP_KERNEL(4, 8)
+ARK_GRP_KERNEL(4, 10)
+ARK_GRP_KERNEL(4, 12)
+
+typedef void (*ark_grp_fn)(const ark_grp *, const double *restrict, double *restrict);
+
+/* out = B y - r a (out and r: n entries); 1 when an entry of out is not finite, else 0 */
+GQ_HOT static int ark_op_apply(const ark_op *op, int n, const double *restrict y, const double *restrict r, double a,
+                               double *restrict out)
 {
-    if (op->rb == 8)
-        ark_op_apply8(op, n, y, r, a, out);
-    else
-        ark_op_apply4(op, n, y, r, a, out);
-    if (op->ntile > 0) ark_op_tiles(op, n, y, out);
+    static const ark_grp_fn k8[ARK_PG] = { ark_grp_8_1, ark_grp_8_2, ark_grp_8_3,
+                                           ark_grp_8_4, ark_grp_8_5, ark_grp_8_6 };
+    static const ark_grp_fn k4[ARK_PG] = { ark_grp_4_2, ark_grp_4_4, ark_grp_4_6,
+                                           ark_grp_4_8, ark_grp_4_10, ark_grp_4_12 };
+    double *acc = op->acc;
+    memset(acc, 0, (size_t)op->nrow * sizeof *acc);
+    for (int g = 0; g < op->ngrp; g++) {
+        const ark_grp *gr = &op->grp[g];
+        int ng = gr->nv * op->vw / ARK_G; /* granules, 1 .. ARK_PG */
+        (op->vw == 8 ? k8 : k4)[ng - 1](gr, y, acc + gr->r0);
+    }
+    double z = 0.0; /* x * 0 is NaN exactly when x is NaN or inf */
+#pragma omp simd reduction(+ : z)
+    for (int i = 0; i < n; i++) {
+        out[i] = acc[i] - r[i] * a;
+        z += out[i] * 0.0;
+    }
+    return z == 0.0 ? 0 : 1;
 }
+
 
 static void r_running(const gq_sweep_sys *sys, double t, double *r)
 {
@@ -636,15 +741,52 @@ static void r_running(const gq_sweep_sys *sys, double t, double *r)
     }
 }
 
-/* a(t) of the current segment, the last value reused at an identical (seg, t) */
+/* a(t) of the current segment. ARKODE evaluates the stages of a step from
+** t_n at t_n + c_i * h: on the first call of a step (t = t_n + c_1 h, where
+** t_n is the end of the last step, its start after a rejection, or the stop
+** time) every stage time of the step is evaluated at once
+** (gq_sweep_accel_seg_batch) and the later calls find their value; a time
+** that is not predicted is evaluated alone. Either way a(t) is that of t. */
 static double ark_accel(ark_user *u, double t)
 {
-    if (u->a_seg != u->seg || u->a_t != t) {
-        u->a_val = gq_sweep_accel_seg(u->p, u->seg, t, NULL);
-        u->a_t = t;
-        u->a_seg = u->seg;
+    for (int k = 0; k < u->st_n; k++)
+        if (u->st_t[k] == t) return u->st_a[k];
+    if (u->ode && u->nc > 1) {
+        const double h = gq_ode_current_step(u->ode), cand[3] = { u->tn_next, u->tn, u->tstop };
+        for (int q = 0; q < 3; q++) {
+            const double tn = cand[q];
+            if (tn + u->c[1] * h != t) continue;
+            int m = 0;
+            for (int i = 0; i < u->nc; i++) { /* the distinct stage times */
+                double ti = tn + u->c[i] * h;
+                int dup = 0;
+                for (int k = 0; k < m; k++) dup |= u->st_t[k] == ti;
+                if (!dup) u->st_t[m++] = ti;
+            }
+            gq_sweep_accel_seg_batch(u->p, u->seg, m, u->st_t, u->st_a);
+            u->st_n = m;
+            u->tn = tn;
+            u->tn_next = tn + h;
+            for (int k = 0; k < m; k++)
+                if (u->st_t[k] == t) return u->st_a[k];
+        }
     }
-    return u->a_val;
+    u->st_n = 1;
+    u->st_t[0] = t;
+    u->st_a[0] = gq_sweep_accel_seg(u->p, u->seg, t, NULL);
+    return u->st_a[0];
+}
+
+/* Restart ARKODE at t0 with y0 in segment seg, not past tstop; the stage
+** times are predicted from t0 on. */
+static int ark_restart(ark_user *u, double t0, const double *y0, int seg, double tstop, gq_error *err)
+{
+    u->seg = seg;
+    u->st_n = 0;
+    u->tn = u->tn_next = t0;
+    u->tstop = tstop;
+    int rc = gq_ode_reset(u->ode, t0, y0, err);
+    return rc ? rc : gq_ode_set_stop_time(u->ode, tstop, err);
 }
 
 /* r(t): the running model's rotating influence vector, else the fixed one */
@@ -670,15 +812,42 @@ static void ark_mesh(ark_user *u, double t, const double *y, double *acc)
     }
 }
 
+/* out = x (n entries); 1 when an entry is not finite, else 0 */
+GQ_HOT static int ark_copy_finite(const double *restrict x, double *restrict out, int n)
+{
+    double z = 0.0; /* x * 0 is NaN exactly when x is NaN or inf */
+#pragma omp simd reduction(+ : z)
+    for (int i = 0; i < n; i++) {
+        out[i] = x[i];
+        z += x[i] * 0.0;
+    }
+    return z == 0.0 ? 0 : 1;
+}
+
+/* 1 when an entry of x (n) is not finite, else 0 */
+GQ_HOT static int ark_not_finite(const double *restrict x, int n)
+{
+    double z = 0.0;
+#pragma omp simd reduction(+ : z)
+    for (int i = 0; i < n; i++) z += x[i] * 0.0;
+    return z == 0.0 ? 0 : 1;
+}
+
+/* ARKODE's right-hand side; 1 (recoverable: ARKODE retries with a smaller
+** step, then fails) when a derivative is not finite, which the object does
+** not check again (gq_ode_rhs_checks_finite). */
 static int ark_rhs(double t, const double *y, double *ydot, void *user)
 {
     ark_user *u = user;
     const int n = u->n;
     double a = ark_accel(u, t);
-    memcpy(ydot, y + n, (size_t)n * sizeof(double));
-    ark_op_apply(&u->op, n, y, ark_r(u, t), a, ydot + n);
-    if (u->sys->running) ark_mesh(u, t, y, ydot + n);
-    return 0;
+    int bad = ark_copy_finite(y + n, ydot, n);
+    bad |= ark_op_apply(&u->op, n, y, ark_r(u, t), a, ydot + n);
+    if (u->sys->running) {
+        ark_mesh(u, t, y, ydot + n);
+        bad |= ark_not_finite(ydot + n, n);
+    }
+    return bad;
 }
 
 /* The same right-hand side with the dense B (OpenBLAS dgemv) and a(t) evaluated every call. */
@@ -704,9 +873,9 @@ static int minv_times(int n, const double *Mchol, const double *A, double *B, in
     return (int)LAPACKE_dpotrs(LAPACK_COL_MAJOR, 'L', n, n, Mchol, n, B, ldb);
 }
 
-/* Build the right-hand side's constant matrices of sys into u; rb rows per
-** block of the packed operator (0: the machine's choice). */
-static int ark_setup(const gq_sweep_profile *p, const gq_sweep_sys *sys, int rb, ark_user *u, gq_error *err)
+/* Build the right-hand side's constant matrices of sys into u; vw doubles per
+** vector of the packed operator (0: the machine's choice). */
+static int ark_setup(const gq_sweep_profile *p, const gq_sweep_sys *sys, int vw, ark_user *u, gq_error *err)
 {
     const int n = sys->n;
     size_t nn = (size_t)n * (size_t)n;
@@ -743,11 +912,10 @@ static int ark_setup(const gq_sweep_profile *p, const gq_sweep_sys *sys, int rb,
             if (LAPACKE_dpotrs(LAPACK_COL_MAJOR, 'L', n, 1, Mc, n, mb, n) != 0) goto numfail;
         }
     }
-    if (ark_op_build(n, 2 * n, u->B, rb > 0 ? rb : ark_rows_per_block(), &u->op)) {
+    if (ark_op_build(n, 2 * n, u->B, vw > 0 ? vw : ark_vector_width(), &u->op)) {
         rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "sweep (ARKODE): out of memory");
         goto done;
     }
-    u->a_seg = -1;
     goto done;
 numfail:
     rc = gq_error_set(err, GQ_ENUMERIC, NULL, 0, NULL, "sweep (ARKODE): dpotrs failed");
@@ -767,18 +935,18 @@ static void ark_teardown(ark_user *u)
 }
 
 int gq_sweep_arkode_rhs(const gq_sweep_profile *p, const gq_sweep_sys *sys, int seg, double t_s,
-                        const double *y, double *ydot, int rows_per_block, gq_error *err)
+                        const double *y, double *ydot, int vector_width, gq_error *err)
 {
     if (!p || !sys || !y || !ydot || seg < 0 || seg >= p->nseg ||
-        !(rows_per_block == -1 || rows_per_block == 0 || rows_per_block == 4 || rows_per_block == 8))
+        !(vector_width == -1 || vector_width == 0 || vector_width == 4 || vector_width == 8))
         return gq_error_set(err, GQ_EINPUT, NULL, 0, NULL, "gq_sweep_arkode_rhs: bad argument");
     if (sys->running && (!sys->m || !sys->c))
         return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "sweep: running model needs the model and case");
     ark_user u;
-    int rc = ark_setup(p, sys, rows_per_block > 0 ? rows_per_block : 0, &u, err);
+    int rc = ark_setup(p, sys, vector_width > 0 ? vector_width : 0, &u, err);
     if (!rc) {
         u.seg = seg;
-        rc = rows_per_block == 0 ? ark_rhs_dense(t_s, y, ydot, &u) : ark_rhs(t_s, y, ydot, &u);
+        rc = vector_width == 0 ? ark_rhs_dense(t_s, y, ydot, &u) : ark_rhs(t_s, y, ydot, &u);
     }
     ark_teardown(&u);
     return rc;
@@ -819,14 +987,15 @@ int gq_sweep_run_arkode(const gq_sweep_profile *p, const gq_sweep_grid *g,
         rc = err ? err->code : GQ_ESOLVER;
         goto done;
     }
+    gq_ode_rhs_checks_finite(ode);
+    u.ode = ode;
+    u.nc = gq_ode_stage_times(ode, u.c, 8);
     int seg = -1;
     for (int ib = 0; ib < g->nblocks; ib++) {
         const gq_sweep_block *b = &g->b[ib];
         if (b->seg != seg) { /* new segment: restart at the (possible) jump of a(t) */
             seg = b->seg;
-            u.seg = seg;
-            if ((rc = gq_ode_reset(ode, b->t0_s, y, err))) goto done;
-            if ((rc = gq_ode_set_stop_time(ode, p->seg_t_s[seg + 1], err))) goto done;
+            if ((rc = ark_restart(&u, b->t0_s, y, seg, p->seg_t_s[seg + 1], err))) goto done;
         }
         for (int k0 = 0; k0 < b->nsteps; k0 += SW_CHUNK) {
             int nc = b->nsteps - k0 < SW_CHUNK ? b->nsteps - k0 : SW_CHUNK;
@@ -893,6 +1062,9 @@ int gq_sweep_run_windows(const gq_sweep_profile *p, const gq_sweep_grid *g, gq_l
         rc = err ? err->code : GQ_ESOLVER;
         goto done;
     }
+    gq_ode_rhs_checks_finite(ode);
+    u.ode = ode;
+    u.nc = gq_ode_stage_times(ode, u.c, 8);
     long lsteps = 0;
     for (int w = 0; w < nwin; w++) {
         /* the block holding tw0 and the last grid step k0 <= tw0 in it */
@@ -917,20 +1089,14 @@ int gq_sweep_run_windows(const gq_sweep_profile *p, const gq_sweep_grid *g, gq_l
         double t = grid_t(b, k0);
         win_begin(ol, t, y, y + n);
         win_begin(oa, t, y, y + n);
-        u.seg = b->seg;
-        if ((rc = gq_ode_reset(ode, t, y, err)) ||
-            (rc = gq_ode_set_stop_time(ode, p->seg_t_s[b->seg + 1], err)))
-            goto done;
+        if ((rc = ark_restart(&u, t, y, b->seg, p->seg_t_s[b->seg + 1], err))) goto done;
         /* both solvers through the grid points up to the first >= tw1 */
         for (int done_w = 0; !done_w;) {
             if (k0 >= b->nsteps) { /* next block */
                 if (++ib >= g->nblocks) break;
                 const gq_sweep_block *nb = &g->b[ib];
                 if (nb->seg != b->seg) { /* a(t) may jump: restart at the segment start */
-                    u.seg = nb->seg;
-                    if ((rc = gq_ode_reset(ode, nb->t0_s, y, err)) ||
-                        (rc = gq_ode_set_stop_time(ode, p->seg_t_s[nb->seg + 1], err)))
-                        goto done;
+                    if ((rc = ark_restart(&u, nb->t0_s, y, nb->seg, p->seg_t_s[nb->seg + 1], err))) goto done;
                 }
                 b = nb;
                 k0 = 0;

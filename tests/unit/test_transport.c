@@ -958,8 +958,8 @@ static double rel_maxdiff(const double *a, const double *b, int n)
     return s > 0.0 ? d / s : d;
 }
 
-/* The packed block-sparse right-hand side of the ARKODE path (4 and 8 rows
-** per block, and the solver's own choice) against the dense reference
+/* The packed right-hand side of the ARKODE path (vectors of 4 and 8 doubles,
+** which must give the same bits, and the solver's own choice) against the dense reference
 ** -M^-1 [K C] y - r a (dgemv) at random states: equal to round-off, the
 ** rates half equal to v exactly. Systems: a 5-DOF chain with a full mass
 ** matrix (n not a multiple of 4: a partial block; M not diagonal: B dense,
@@ -996,10 +996,13 @@ START_TEST(test_sweep_arkode_rhs_packed)
     gq_sweep_sys chain = { N5, M, C, K, r, GQ_DIR_Y, 0, NULL, NULL, 1e-8, 1e-14 };
     ck_assert_int_eq(gq_sweep_arkode_rhs(&p, &chain, 0, 0.37, y, f0, 0, &err), GQ_OK);
     static const int rbs[] = { -1, 4, 8 };
+    double f4[128];
     for (int k = 0; k < 3; k++) {
         ck_assert_int_eq(gq_sweep_arkode_rhs(&p, &chain, 0, 0.37, y, f1, rbs[k], &err), GQ_OK);
         ck_assert_mem_eq(f1, y + N5, N5 * sizeof *f1);
         ck_assert_double_lt(rel_maxdiff(f1 + N5, f0 + N5, N5), 1e-13);
+        if (k == 1) memcpy(f4, f1, 2 * N5 * sizeof *f1);
+        if (k == 2) ck_assert_mem_eq(f1, f4, 2 * N5 * sizeof *f1); /* the vector width changes no bit */
     }
     /* lumped (diagonal) mass and stiffness-proportional damping C = 1e-4 K:
     ** a sparse damping half (13 of 25 entries, no dense tiles) */
@@ -1036,6 +1039,8 @@ START_TEST(test_sweep_arkode_rhs_packed)
             ck_assert_int_eq(gq_sweep_arkode_rhs(&p, systems[q], 0, 0.0123, y, f1, rbs[k], &err), GQ_OK);
             ck_assert_mem_eq(f1, y + n, n * sizeof *f1);
             ck_assert_double_lt(rel_maxdiff(f1 + n, f0 + n, n), 1e-13);
+            if (k == 1) memcpy(f4, f1, 2 * n * sizeof *f1);
+            if (k == 2) ck_assert_mem_eq(f1, f4, 2 * n * sizeof *f1);
         }
     }
     /* the running model differs from the model at rest here (the branch is exercised) */
@@ -1050,6 +1055,54 @@ START_TEST(test_sweep_arkode_rhs_packed)
     gq_model_free(m);
     gq_case_free(c);
     gq_ini_free(ini);
+}
+END_TEST
+
+/* gq_sweep_accel_seg_batch (a step's stage times at once, glibc's vector sin,
+** cos and expm1 where the CPU has them) against gq_sweep_accel_seg: both
+** kinds and both phases, up to 8 times and more per call (two batches), at
+** times out to the end of a long sweep where the phase is about 2.6e4 rad.
+** They may differ by the rounding of the phase (an ulp of phi times phi'
+** and phi'^2 for the displacement kind), not more: the bound below is 4
+** ulp of phi. */
+START_TEST(test_sweep_accel_batch)
+{
+    gq_error err;
+    for (int ph = 0; ph < 2; ph++)
+        for (int kind = 0; kind < 2; kind++) {
+            gq_sweep_profile p;
+            memset(&p, 0, sizeof p);
+            p.phase = ph == 0 ? GQ_SWEEP_PHASE_EXPONENTIAL : GQ_SWEEP_PHASE_PAPER;
+            p.f_low_hz = 5.0;
+            p.n_oct_per_min = 2.0;
+            p.nseg = 1;
+            p.seg_f_hz[0] = 5.0;
+            p.seg_f_hz[1] = 100.0;
+            p.seg_kind[0] = kind == 0 ? GQ_SWEEP_ACCEL : GQ_SWEEP_DISPLACEMENT;
+            p.seg_level[0] = kind == 0 ? 9.81 : 1e-3;
+            ck_assert_int_eq(gq_sweep_profile_init(&p, &err), GQ_OK);
+            double worst = 0.0;
+            for (int rep = 0; rep < 400; rep++) {
+                double t[11], a[11], t0 = p.t_end_s * rep / 400.0, h = 7e-5;
+                static const double c[11] = { 0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 2.0 / 3.0, 0.1, 0.5, 0.7, 0.95 };
+                int m = rep % 2 ? 11 : 6;
+                for (int k = 0; k < m; k++) t[k] = t0 + c[k] * h;
+                gq_sweep_accel_seg_batch(&p, 0, m, t, a);
+                for (int k = 0; k < m; k++) {
+                    double ref = gq_sweep_accel_seg(&p, 0, t[k], NULL);
+                    double w = 2.0 * GQ_PI * gq_sweep_finst(&p, t[k]); /* phi' */
+                    /* |phi| <= phi' t (both phases): 4 ulp of it, times phi'^2 for the displacement kind */
+                    double phi = w * t[k];
+                    double tol = 4.0 * 2.3e-16 * (phi > 1.0 ? phi : 1.0) * p.seg_level[0] * (kind == 0 ? 1.0 : w * w) +
+                                 1e-15 * p.seg_level[0] * (kind == 0 ? 1.0 : w * w);
+                    double d = fabs(a[k] - ref);
+                    worst = fmax(worst, d / tol);
+                    ck_assert_msg(d <= tol, "phase %d kind %d t %.17g: batch %.17g scalar %.17g (tol %g)", ph, kind,
+                                  t[k], a[k], ref, tol);
+                }
+            }
+            ck_assert_double_le(worst, 1.0);
+        }
 }
 END_TEST
 
@@ -1145,6 +1198,7 @@ Suite *suite_transport(void)
     tcase_add_test(tc, test_sweep_analysis_lp3);
     tcase_add_test(tc, test_sweep_running_model_lp3);
     tcase_add_test(tc, test_sweep_arkode_rhs_packed);
+    tcase_add_test(tc, test_sweep_accel_batch);
     tcase_add_test(tc, test_random_analysis_lp3);
     suite_add_tcase(s, tc);
     return s;
