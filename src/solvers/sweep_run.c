@@ -671,7 +671,8 @@ nomem2:
 /* acc[0 .. NV*W) += sum over the group's columns of val_j y[col_j], column by
 ** column (one chain per row), the NV vectors of W doubles in registers. */
 #define ARK_GRP_KERNEL(W, NV)                                                                            \
-    GQ_HOT static void ark_grp_##W##_##NV(const ark_grp *g, const double *restrict y, double *restrict acc) \
+    static inline __attribute__((always_inline)) void ark_grp_##W##_##NV(const ark_grp *g, const double *restrict y, \
+                                                                         double *restrict acc)          \
     {                                                                                                    \
         typedef double vec __attribute__((vector_size(8 * W)));                                          \
         vec s[NV];                                                                                       \
@@ -697,22 +698,30 @@ ARK_GRP_KERNEL(4, 8)
 ARK_GRP_KERNEL(4, 10)
 ARK_GRP_KERNEL(4, 12)
 
-typedef void (*ark_grp_fn)(const ark_grp *, const double *restrict, double *restrict);
-
-/* out = B y - r a (out and r: n entries); 1 when an entry of out is not finite, else 0 */
+/* out = B y - r a (out and r: n entries); 1 when an entry of out is not finite,
+** else 0. The kernels are inlined into each clone of this function. */
 GQ_HOT static int ark_op_apply(const ark_op *op, int n, const double *restrict y, const double *restrict r, double a,
                                double *restrict out)
 {
-    static const ark_grp_fn k8[ARK_PG] = { ark_grp_8_1, ark_grp_8_2, ark_grp_8_3,
-                                           ark_grp_8_4, ark_grp_8_5, ark_grp_8_6 };
-    static const ark_grp_fn k4[ARK_PG] = { ark_grp_4_2, ark_grp_4_4, ark_grp_4_6,
-                                           ark_grp_4_8, ark_grp_4_10, ark_grp_4_12 };
-    double *acc = op->acc;
+    double *restrict acc = op->acc;
     memset(acc, 0, (size_t)op->nrow * sizeof *acc);
     for (int g = 0; g < op->ngrp; g++) {
         const ark_grp *gr = &op->grp[g];
-        int ng = gr->nv * op->vw / ARK_G; /* granules, 1 .. ARK_PG */
-        (op->vw == 8 ? k8 : k4)[ng - 1](gr, y, acc + gr->r0);
+        double *s = acc + gr->r0;
+        switch (op->vw == 8 ? gr->nv : 8 + gr->nv / 2) { /* 8 x 1..6 or 4 x 2..12 */
+        case 1: ark_grp_8_1(gr, y, s); break;
+        case 2: ark_grp_8_2(gr, y, s); break;
+        case 3: ark_grp_8_3(gr, y, s); break;
+        case 4: ark_grp_8_4(gr, y, s); break;
+        case 5: ark_grp_8_5(gr, y, s); break;
+        case 6: ark_grp_8_6(gr, y, s); break;
+        case 9: ark_grp_4_2(gr, y, s); break;
+        case 10: ark_grp_4_4(gr, y, s); break;
+        case 11: ark_grp_4_6(gr, y, s); break;
+        case 12: ark_grp_4_8(gr, y, s); break;
+        case 13: ark_grp_4_10(gr, y, s); break;
+        default: ark_grp_4_12(gr, y, s); break;
+        }
     }
     double z = 0.0; /* x * 0 is NaN exactly when x is NaN or inf */
 #pragma omp simd reduction(+ : z)
