@@ -573,9 +573,9 @@ typedef struct {
 
 /* Doubles per vector: 8 (one AVX-512 register) where the CPU has AVX-512,
 ** else 4 (one AVX2 register). Measured on the flagship's 36 x 72 operator
-** (one core of the 2-core CI-like machine, AVX-512): 8 about 65 ns a
-** product, 4 about 115 ns; the earlier block-sparse form 150 ns, dgemv
-** 220 ns. Both widths give the same bits. */
+** (one core of the 2-core CI-like machine, AVX-512, loaded): width 8 about
+** 110 ns a product, width 4 140 ns, the earlier block-sparse form with dense
+** rate tiles 150-165 ns in the same minutes. Both widths give the same bits. */
 static int ark_vector_width(void)
 {
 #if defined(__GNUC__) && defined(__x86_64__)
