@@ -51,6 +51,7 @@
 #include "gq_analysis.h"
 #include "gq_loadshare.h"
 #include "gq_ode.h"
+#include "loadshare_cert.h"
 #include "loadshare_dyn.h"
 
 /* Floquet: the bound on |lambda|_max h of a step spanning several output samples (gq_ls_dynamic_run) */
@@ -1291,7 +1292,10 @@ out:
 **                force lies in [F_T - s R, F_T + s R] for any phases, so
 **                b_i <= N U_i / (U_i + sum_{j != i} L_j) per cycle (U, L the
 **                bounds of the cycle peaks); it grows with s, so the smallest
-**                torque bounds the whole range. Lower outer bound: 1.
+**                torque bounds the whole range. Lower outer bound: the
+**                certificate of loadshare_cert.c (a weighted average over
+**                cycles of affine minorants of the cycle deviations, valid
+**                for every phase and every torque of the range), else 1.
 ** Evaluations use only the samples that can hold a cycle's peak for some
 ** phase (upper bound >= the largest lower bound of the cycle): exact. */
 typedef struct dyn_eval {
@@ -1574,6 +1578,63 @@ static void dyn_outer(const gq_model *m, const gq_ls_dynamic_out *o, const ls_ba
     qlo[2] = ml[1];
 }
 
+/* The rigorous lower outer bound (loadshare_cert.c): the affine data of every
+** mesh cycle of the stage from an evaluator at s_hi, the largest scale of
+** the range (its candidate samples, those that can hold a cycle's peak, are
+** a superset of those at any smaller s), for every s in [s_lo, s_hi]. */
+static int dyn_cert_build(const dyn_eval *v, double s_lo, double s_hi, gq_ls_cert *ct)
+{
+    const ls_basis *b = v->b;
+    int np = v->np, ns = b->nsrc, nper = v->nper, rc;
+    size_t nx = (size_t)2 * np * v->ncyc, n = (size_t)v->ncand;
+    long mx = 0;
+    for (size_t x = 0; x < nx; x++)
+        if (v->cstart[x + 1] - v->cstart[x] > mx) mx = v->cstart[x + 1] - v->cstart[x];
+    if ((rc = gq_ls_cert_alloc(ct, np, v->ncyc, ns, s_lo, s_hi))) return rc;
+    double *FT = gq_calloc((size_t)mx + 1, sizeof(double)), *Fx = gq_calloc((size_t)mx + 1, sizeof(double));
+    double complex *Cs = gq_calloc(((size_t)mx + 1) * (ns > 0 ? ns : 1), sizeof(double complex));
+    double complex *mu = gq_calloc((size_t)b->ng * nper + 1, sizeof(double complex));
+    if (!FT || !Fx || !Cs || !mu) rc = GQ_ENOMEM;
+    for (int g = 1; g < b->ng && !rc; g++)   /* mu_g^k: the group's turn from period to period */
+        for (int k = 0; k < nper; k++) mu[(size_t)g * nper + k] = cexp(I * (k * b->g[g].nu * b->w_in * b->Tp_s));
+    for (size_t x = 0; x < nx && !rc; x++) {
+        long a0 = v->cstart[x], na = v->cstart[x + 1] - a0;
+        for (long a = 0; a < na; a++) {
+            int k = (int)(v->cp[a0 + a] / b->np);
+            double complex *C = Cs + (size_t)a * ns;
+            FT[a] = v->cd[a0 + a];
+            Fx[a] = 0;
+            for (int g = 0; g < ns; g++) C[g] = 0;
+            for (int g = 1; g < b->ng; g++) {
+                double re = v->cd[(size_t)(2 * g - 1) * n + a0 + a], im = v->cd[(size_t)(2 * g) * n + a0 + a];
+                double complex z = mu[(size_t)g * nper + k];
+                double pr = re * creal(z) - im * cimag(z), pi = re * cimag(z) + im * creal(z);
+                if (b->g[g].src >= 0) C[b->g[g].src] += pr + I * pi;
+                else Fx[a] += pr;
+            }
+        }
+        gq_ls_cert_set(ct, (int)x, (int)na, FT, Fx, Cs);
+    }
+    free(FT); free(Fx); free(Cs); free(mu);
+    return rc;
+}
+
+/* Raise the lower outer bound qlo of every quantity of the stage (order of
+** quant_values) to the certified one, searched from the lowest value reached
+** lo below the outer upper bound hi; the stage's maximum (quantity 0) is the
+** larger of its sun and ring meshes' bounds. */
+static void dyn_cert_bounds(const gq_ls_cert *ct, const double *lo, const double *hi, double *qlo)
+{
+    int np = ct->np;
+    for (int a = 1; a < QPER(np); a++) {
+        int mask = a == 1 ? 1 : a == 2 ? 2 : 1 << ((a - 3) / np), pl = a < 3 ? -1 : (a - 3) % np;
+        if (!isfinite(hi[a]) || !isfinite(lo[a])) continue;
+        double L = gq_ls_cert_bound(ct, mask, pl, lo[a], hi[a], NULL);
+        if (L > qlo[a]) qlo[a] = L;
+    }
+    if (fmax(qlo[1], qlo[2]) > qlo[0]) qlo[0] = fmax(qlo[1], qlo[2]);
+}
+
 void gq_ls_dyn_reading_key(const gq_ls_supports *sup, char *buf, size_t n)
 {
     if (sup->reading != GQ_LS_SUPPORTS_ISOTROPIC) snprintf(buf, n, "model");
@@ -1621,8 +1682,9 @@ static int put_union(gq_results *res, const char *key, const double *iv, int k, 
 ** plo/phh at the case's torque when given) and the inputs at its extremes. */
 static int dyn_search(const gq_model *m, const gq_ls_dynamic_out *o, const ls_basis *b, const double *Rt, int j,
                       double s_lo, double s_hi, int budget, double *lo, double *hi, double *plo, double *phh,
-                      double *alo, double *ahi, long *nev)
+                      double *alo, double *ahi, long *nev, gq_ls_cert *ct)
 {
+    int have_ct = 0;
     int nsrc = b->nsrc;
     /* searches: (scale, maximise) */
     const double sc[4] = {s_hi, 1.0, s_lo, 1.0};
@@ -1634,6 +1696,10 @@ static int dyn_search(const gq_model *m, const gq_ls_dynamic_out *o, const ls_ba
         memset(&v, 0, sizeof v);
         v.lo = lo; v.hi = hi; v.plo = plo; v.phi_ = phh; v.arg_lo = alo; v.arg_hi = ahi; v.nsrc = nsrc;
         if (dyn_eval_init(&v, m, o, b, Rt, j, sc[r])) { dyn_eval_free(&v); return GQ_ENOMEM; }
+        if (!have_ct && sc[r] == s_hi) {   /* the certificate's data from the evaluator at the largest scale */
+            if (dyn_cert_build(&v, s_lo, s_hi, ct)) { dyn_eval_free(&v); return GQ_ENOMEM; }
+            have_ct = 1;
+        }
         v.target = 0;
         v.maximise = mx[r];
         double x[GQ_ERR_MAX_SOURCES], best[GQ_ERR_MAX_SOURCES], fb;
@@ -1725,9 +1791,13 @@ static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cf
         for (int r = 0; r < nread && !rc; r++) {
             double xlo[NQ_MAX], xhi[NQ_MAX];   /* the phase interval is the model reading's alone */
             for (int a = 0; a < nq; a++) { xlo[a] = INFINITY; xhi[a] = -INFINITY; }
+            gq_ls_cert ct;
+            memset(&ct, 0, sizeof ct);
             rc = dyn_search(m, o, rb[r], Rt[r], j, s_lo, s_hi, budget, lo[r], hi[r], r ? xlo : plo,
-                            r ? xhi : phh, alo[r], ahi[r], &nev);
+                            r ? xhi : phh, alo[r], ahi[r], &nev, &ct);
             if (!rc) dyn_outer(m, o, rb[r], Rt[r], j, s_hi, qol[r], qo[r]);
+            if (!rc && ct.la) dyn_cert_bounds(&ct, lo[r], qo[r], qol[r]);
+            gq_ls_cert_free(&ct);
         }
         if (rc) {
             for (int r = 0; r < nread; r++) { free(alo[r]); free(ahi[r]); }
@@ -1821,9 +1891,11 @@ static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cf
                  "the case's torque, minimising it at the largest and the case's torque; %ld evaluations in all): "
                  "inner bounds, values admissible inputs reach, an interval per reading (connected inputs); "
                  "the published reachable set is their union (rows when disjoint); "
-                 "reachable_outer = [1, triangle-inequality bound over all phases at the smallest torque], "
-                 "the union over the readings: no admissible input lies outside it (not published where a "
-                 "planet may lose contact: then no such bound exists)",
+                 "reachable_outer = [certified lower bound, triangle-inequality bound over all phases at the "
+                 "smallest torque], the union over the readings: no admissible input lies outside it (the lower "
+                 "end: a weighted average over the mesh cycles of affine minorants of the deviation of b from 1, "
+                 "nonnegative for every phase and every torque of the range; not published where a planet may "
+                 "lose contact: then no such bound exists)",
                  Tlo, Thi, reads,
                  nread > 1 ? "isotropic: every sun, ring and carrier's lateral bearings at k_x = k_y = "
                              "their mean kbar; anisotropy A: at kbar +/- A (k_x - k_y) / 2; each reading its "

@@ -387,6 +387,28 @@ static int readings_reaching(const gq_results *res, const char *quantity, double
     return found;
 }
 
+/* The support readings whose rigorous outer bound (Q_reachable_outer_by_
+** <reading>, a 2-vector) excludes r, with that bound, into buf ("" when
+** none): no input of those readings reaches r. Returns their number. */
+static int readings_excluding(const gq_results *res, const char *quantity, double r, char *buf, size_t n)
+{
+    char pre[GQ_KEY_LEN + 32];
+    snprintf(pre, sizeof pre, "%s_reachable_outer_by_", quantity);
+    size_t pl = strlen(pre), l = 0;
+    int found = 0;
+    buf[0] = 0;
+    for (int i = 0; i < res->n; i++) {
+        const gq_value *v = &res->v[i];
+        if (strncmp(v->key, pre, pl) != 0 || !v->data || v->nrow * v->ncol != 2) continue;
+        if (r >= v->data[0] && r <= v->data[1]) continue;
+        int w = snprintf(buf + l, n > l ? n - l : 0, "%s%s [%.6g, %.6g]", found ? ", " : "", v->key + pl,
+                         v->data[0], v->data[1]);
+        if (w > 0) l += (size_t)w;
+        found++;
+    }
+    return found;
+}
+
 /* The reachable set of the check's quantity (Q_reachable: a 2-vector, or a
 ** k x 2 table of disjoint intervals over support readings), when the results
 ** hold one: its hull copied into the check, and the note says what a FAIL
@@ -432,10 +454,12 @@ static void reachable(gq_check *c, const gq_results *res)
         snprintf(buf, sizeof buf, "a finding about the reference: no admissible input reaches it "
                  "(reachable %s)", itx);
     } else {
-        char names[160], inputs[400];
+        char names[160], inputs[400], excl[240];
         if (readings_reaching(res, c->quantity, c->reference, names, sizeof names, inputs, sizeof inputs) > 0) {
+            int ne = readings_excluding(res, c->quantity, c->reference, excl, sizeof excl);
             snprintf(buf, sizeof buf, "our inputs are not the paper's: the reference is inside the "
-                     "reachable %s; support reading %s reaches it: %s", itx, names, inputs);
+                     "reachable %s; %s%s%ssupport reading %s reaches it: %s", itx,
+                     ne ? "outside the rigorous outer bound of reading " : "", excl, ne ? "; " : "", names, inputs);
         } else {
             const char *side = c->reference > c->computed ? "argmax" : "argmin";
             char akey[GQ_KEY_LEN + 48];
