@@ -404,6 +404,7 @@ typedef struct gq_ls_dynamic_cfg {
     int serial_bases;           /* tests: 1 = the two bases one after the other (default: on two threads) */
     int intervals;              /* dynamic_intervals: reachable sets from the Floquet basis (default yes) */
     int interval_max_eval;      /* dynamic_interval_evals: evaluations per stage search (default 32) */
+    int no_outer_lower;         /* bench: 1 = skip the certified lower outer bound (its cost measured) */
     /* dynamic_reachable_supports: the support readings of the reachable set's
     ** model class, the model's (always first: the analysis' own) then
     ** ISOTROPIC ones with their anisotropy fraction; default the model alone */

@@ -1684,7 +1684,7 @@ static int dyn_search(const gq_model *m, const gq_ls_dynamic_out *o, const ls_ba
                       double s_lo, double s_hi, int budget, double *lo, double *hi, double *plo, double *phh,
                       double *alo, double *ahi, long *nev, gq_ls_cert *ct)
 {
-    int have_ct = 0;
+    int have_ct = ct == NULL;   /* NULL: no certificate wanted */
     int nsrc = b->nsrc;
     /* searches: (scale, maximise) */
     const double sc[4] = {s_hi, 1.0, s_lo, 1.0};
@@ -1794,7 +1794,7 @@ static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cf
             gq_ls_cert ct;
             memset(&ct, 0, sizeof ct);
             rc = dyn_search(m, o, rb[r], Rt[r], j, s_lo, s_hi, budget, lo[r], hi[r], r ? xlo : plo,
-                            r ? xhi : phh, alo[r], ahi[r], &nev, &ct);
+                            r ? xhi : phh, alo[r], ahi[r], &nev, cfg->no_outer_lower ? NULL : &ct);
             if (!rc) dyn_outer(m, o, rb[r], Rt[r], j, s_hi, qol[r], qo[r]);
             if (!rc && ct.la) dyn_cert_bounds(&ct, lo[r], qo[r], qol[r]);
             gq_ls_cert_free(&ct);

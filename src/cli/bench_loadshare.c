@@ -83,6 +83,20 @@ int gq_bench_loadshare_file(FILE *out, const char *model_ini, const char *casedi
     if (!rc) rc = rd ? gq_analysis_loadshare_dynamic.run(c, m, dcfg, rd, &err) : GQ_ENOMEM;
     double t_an = gq_wall_s() - t0, cpu_an = (double)(clock() - kd) / CLOCKS_PER_SEC;
     gq_results_free(rd);
+    /* the certified lower outer bound's cost: the fastest of 2 runs with it (this
+    ** one and another) less the fastest of 2 without it */
+    gq_ls_dynamic_cfg ncfg = *dcfg;
+    double cpu_with = cpu_an, cpu_nol = INFINITY;
+    for (int k = 0; k < 3 && !rc; k++) {
+        ncfg.no_outer_lower = k > 0;
+        rd = gq_results_alloc();
+        kd = clock();
+        rc = rd ? gq_analysis_loadshare_dynamic.run(c, m, &ncfg, rd, &err) : GQ_ENOMEM;
+        double cp = (double)(clock() - kd) / CLOCKS_PER_SEC;
+        if (k == 0) cpu_with = fmin(cpu_with, cp);
+        else cpu_nol = fmin(cpu_nol, cp);
+        gq_results_free(rd);
+    }
     t0 = gq_wall_s();
     kd = clock();
     if (!rc) rc = gq_ls_dynamic_run(c, m, dcfg, &o, &err);
@@ -101,6 +115,9 @@ int gq_bench_loadshare_file(FILE *out, const char *model_ini, const char *casedi
                     if (fabs(o.pi[j][kind][i] - oa.pi[j][kind][i]) > dmax) dmax = fabs(o.pi[j][kind][i] - oa.pi[j][kind][i]);
         fprintf(out, "  dynamic analysis        %8.3f s  (%.3f s CPU: Floquet bases at h and 2h on two threads, u_num, "
                 "reachable sets of every coefficient)  [target < 0.5 s CPU]\n", t_an, cpu_an);
+        fprintf(out, "  dynamic outer lower bound %6.3f s CPU  (the certificate over every phase and torque, every "
+                "reading: the analysis' fastest CPU of 2 runs with it, %.3f s, less that without it, %.3f s; "
+                "a difference, noisy by some 10 ms)  [target < 0.1 s]\n", cpu_with - cpu_nol, cpu_with, cpu_nol);
         char v[64];
         snprintf(v, sizeof v, "%.3f s CPU, %.3f s wall", cpu_an, t_an);
         gq_bench_target("dynamic load-sharing analysis", v, "< 0.5 s CPU", cpu_an < 0.5);
