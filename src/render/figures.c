@@ -994,7 +994,8 @@ static int fig_reachable_dynamic(figctx *x)
     int nbar = nrd > 0 ? nrd : 1;
     double xs[MAXQ], olo[MAXQ], ohi[MAXQ], xr[MAXQ], ref[MAXQ];
     double bx[MAXR][MAXQ], blo[MAXR][MAXQ], bhi[MAXR][MAXQ], bc[MAXR][MAXQ];
-    int nb[MAXR] = {0};
+    double tx[MAXR][MAXQ], tlo[MAXR][MAXQ], thi[MAXR][MAXQ];   /* each reading's rigorous outer bound */
+    int nb[MAXR] = {0}, nt[MAXR] = {0};
     int n = 0, nr = 0, pos = 0;
     const double dx = 0.5 / (nbar + 2);   /* outer bar, the readings' bars, the paper's point */
     for (int j = 0; j < x->m->n_stages; j++)
@@ -1025,6 +1026,9 @@ static int fig_reachable_dynamic(figctx *x)
                 blo[r][nb[r]] = l;
                 bhi[r][nb[r]] = h;
                 bc[r][nb[r]] = first ? c->computed : 0.5 * (l + h);
+                gq_sfmt(key, sizeof key, "%s_reachable_outer_by_%s", q, rd[r]);
+                if (nrd > 1 && interval_hull(gq_results_get(x->r, key), &tlo[r][nt[r]], &thi[r][nt[r]]))
+                    tx[r][nt[r]++] = bx[r][nb[r]];
                 nb[r]++;
             }
             if (gq_isfinite(c->reference)) { xr[nr] = x0 + (nbar + 1) * dx; ref[nr] = c->reference; nr++; }
@@ -1056,6 +1060,12 @@ static int fig_reachable_dynamic(figctx *x)
         else gq_sfmt(label, sizeof label, "reached, supports %s", rd[r]);
         gq_plot_style sb = gq_plot_style_marker(color[r], r == 0 ? GQ_MARK_CIRCLE : GQ_MARK_NONE, 1);
         rc = gq_plot_errorbars(p, nb[r], bx[r], bc[r], blo[r], bhi[r], label, &sb);
+        if (!rc && nt[r] > 0) {   /* the reading's own outer bound: open triangles at its ends */
+            gq_plot_style st = gq_plot_style_marker(color[r], GQ_MARK_TRIANGLE, 0);
+            st.marker_size_pt = 3.5;
+            rc = gq_plot_line(p, nt[r], tx[r], tlo[r], r == 0 ? "outer bound per reading (triangles)" : NULL, &st);
+            if (!rc) rc = gq_plot_line(p, nt[r], tx[r], thi[r], NULL, &st);
+        }
     }
     if (!rc && nr) rc = gq_plot_line(p, nr, xr, ref, "paper (right)", &sr);
     if (!rc) rc = gq_plot_hline(p, 1.0, "equal sharing", NULL);
@@ -1066,9 +1076,10 @@ static int fig_reachable_dynamic(figctx *x)
         gq_sfmt(full, sizeof full, "Dynamic load sharing over the model class (every phase, the torque range of "
                 "[loadshare], the support readings of dynamic_reachable_supports: model = the case's bearings, "
                 "isotropic = k_x = k_y = their mean, anisoNN = NN %% of the x/y difference kept): per reading a bar "
-                "of the range its admissible inputs reach, left the rigorous outer bound of their union. Paper "
-                "inside a reading's bar: reached by that reading's inputs; outside the outer bar: reached by no "
-                "input; otherwise undecided. x runs stage by stage: the stage's coefficient, then its sun meshes "
+                "of the range its admissible inputs reach, its own rigorous outer bound as open triangles at "
+                "its ends, left the rigorous outer bound of their union. Paper inside a reading's bar: reached "
+                "by that reading's inputs; outside a reading's triangles: reached by none of its inputs; outside "
+                "the outer bar: reached by no input; otherwise undecided. x runs stage by stage: the stage's coefficient, then its sun meshes "
                 "and its ring meshes planet by planet (values: the check table, and this figure's CSV).");
     else
         gq_sfmt(full, sizeof full, "Dynamic load sharing over the model class (every phase, the torque range of "
