@@ -476,6 +476,12 @@ typedef struct gq_ls_dynamic_out {
 ** frequency unknown, zero torque or speed), GQ_ESOLVER, GQ_ENOMEM. */
 int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cfg *cfg,
                       gq_ls_dynamic_out *out, gq_error *err);
+/* The reachable sets of every dynamic coefficient from a Floquet run's bases
+** (o from gq_ls_dynamic_run with cfg), into res: what the analysis publishes
+** as Q_reachable*, for timing it apart from the bases (bench). */
+struct gq_results;
+int gq_ls_dynamic_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cfg *cfg,
+                        const gq_ls_dynamic_out *o, struct gq_results *res, gq_error *err);
 void gq_ls_dynamic_out_clear(gq_ls_dynamic_out *o);  /* frees the arrays */
 
 /* Parse [errors.J] and the dynamic keys of [loadshare] (docs/case-format.md). */

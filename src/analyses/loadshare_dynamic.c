@@ -44,6 +44,7 @@
 #include <nlopt.h>
 #include <pthread.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -1746,6 +1747,16 @@ static int dyn_search(const gq_model *m, const gq_ls_dynamic_out *o, const ls_ba
 ** intervals (published as rows). Its rigorous outer bound is the union of
 ** the readings' outer bounds. Per reading (when there are several): the
 ** inner and outer intervals and the inputs at the extremes (_by_<reading>). */
+/* a result key into k[GQ_KEY_LEN] (the names are far below it) */
+static void keyf(char *k, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void keyf(char *k, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(k, GQ_KEY_LEN, fmt, ap);
+    va_end(ap);
+}
+
 static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cfg *cfg,
                      const gq_ls_dynamic_out *o, gq_results *res, gq_error *err)
 {
@@ -1834,11 +1845,11 @@ static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cf
                 else outer_ok = 0;
             }
             quant_name(m, off + a, base, sizeof base);
-            snprintf(key, sizeof key, "%s_reachable", base);
+            keyf(key, "%s_reachable", base);
             if (nin > 0) rc = put_union(res, key, in, union_intervals(in, nin), err);
-            snprintf(key, sizeof key, "%s_phase_interval", base);
+            keyf(key, "%s_phase_interval", base);
             if (!rc) rc = gq_results_put_vector(res, key, "-", 2, p2, err);
-            snprintf(key, sizeof key, "%s_reachable_outer", base);
+            keyf(key, "%s_reachable_outer", base);
             if (!rc && outer_ok && nout > 0) rc = put_union(res, key, out_, union_intervals(out_, nout), err);
             /* the inputs at the union's extremes, and per reading */
             for (int side = 0; side < 2 && !rc; side++) {
@@ -1859,18 +1870,18 @@ static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cf
                     else
                         snprintf(txt, sizeof txt, "input torque %.4g N m, phases %s", T0 / ar[nsrc], ph);
                     if (r < 0)
-                        snprintf(key, sizeof key, "%s_reachable_%s", base, side ? "argmax" : "argmin");
+                        keyf(key, "%s_reachable_%s", base, side ? "argmax" : "argmin");
                     else
-                        snprintf(key, sizeof key, "%s_reachable_%s_by_%s", base, side ? "argmax" : "argmin",
+                        keyf(key, "%s_reachable_%s_by_%s", base, side ? "argmax" : "argmin",
                                  rname[rr]);
                     rc = gq_results_put_text(res, key, txt, err);
                 }
             }
             for (int r = 0; r < nread && nread > 1 && !rc; r++) {
                 double r2[2] = {lo[r][a], hi[r][a]}, o2[2] = {qol[r][a], qo[r][a]};
-                snprintf(key, sizeof key, "%s_reachable_by_%s", base, rname[r]);
+                keyf(key, "%s_reachable_by_%s", base, rname[r]);
                 if (isfinite(r2[0]) && isfinite(r2[1])) rc = gq_results_put_vector(res, key, "-", 2, r2, err);
-                snprintf(key, sizeof key, "%s_reachable_outer_by_%s", base, rname[r]);
+                keyf(key, "%s_reachable_outer_by_%s", base, rname[r]);
                 if (!rc && isfinite(o2[0]) && isfinite(o2[1])) rc = gq_results_put_vector(res, key, "-", 2, o2, err);
             }
         }
@@ -1905,6 +1916,14 @@ static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cf
         rc = gq_results_put_text(res, "loadshare_dynamic.interval_method", text, err);
     }
     return rc;
+}
+
+int gq_ls_dynamic_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cfg *cfg,
+                        const gq_ls_dynamic_out *o, gq_results *res, gq_error *err)
+{
+    if (!o->floquet || o->n_bases < 1)
+        return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "gq_ls_dynamic_reach: no Floquet basis");
+    return dyn_reach(c, m, cfg, o, res, err);
 }
 
 /* Numerical uncertainty by step halving (Richardson). The basis at twice the

@@ -83,24 +83,22 @@ int gq_bench_loadshare_file(FILE *out, const char *model_ini, const char *casedi
     if (!rc) rc = rd ? gq_analysis_loadshare_dynamic.run(c, m, dcfg, rd, &err) : GQ_ENOMEM;
     double t_an = gq_wall_s() - t0, cpu_an = (double)(clock() - kd) / CLOCKS_PER_SEC;
     gq_results_free(rd);
-    /* the certified lower outer bound's cost: the fastest of 2 runs with it (this
-    ** one and another) less the fastest of 2 without it */
-    gq_ls_dynamic_cfg ncfg = *dcfg;
-    double cpu_with = cpu_an, cpu_nol = INFINITY;
-    for (int k = 0; k < 3 && !rc; k++) {
-        ncfg.no_outer_lower = k > 0;
-        rd = gq_results_alloc();
-        kd = clock();
-        rc = rd ? gq_analysis_loadshare_dynamic.run(c, m, &ncfg, rd, &err) : GQ_ENOMEM;
-        double cp = (double)(clock() - kd) / CLOCKS_PER_SEC;
-        if (k == 0) cpu_with = fmin(cpu_with, cp);
-        else cpu_nol = fmin(cpu_nol, cp);
-        gq_results_free(rd);
-    }
     t0 = gq_wall_s();
     kd = clock();
     if (!rc) rc = gq_ls_dynamic_run(c, m, dcfg, &o, &err);
     double t_dyn = gq_wall_s() - t0, cpu_dyn = (double)(clock() - kd) / CLOCKS_PER_SEC;
+    /* the reachable sets from these bases, with and without the certified lower
+    ** outer bound (one thread, the same work each time): fastest of 3 each */
+    double cpu_reach[2] = {INFINITY, INFINITY};
+    for (int k = 0; k < 6 && !rc; k++) {
+        gq_ls_dynamic_cfg ncfg = *dcfg;
+        ncfg.no_outer_lower = k & 1;
+        gq_results *rr = gq_results_alloc();
+        kd = clock();
+        rc = rr ? gq_ls_dynamic_reach(c, m, &ncfg, &o, rr, &err) : GQ_ENOMEM;
+        cpu_reach[k & 1] = fmin(cpu_reach[k & 1], (double)(clock() - kd) / CLOCKS_PER_SEC);
+        gq_results_free(rr);
+    }
     gq_ls_dynamic_cfg acfg = *dcfg;
     acfg.solver = GQ_LS_SOLVER_ARKODE;
     t0 = gq_wall_s();
@@ -115,9 +113,6 @@ int gq_bench_loadshare_file(FILE *out, const char *model_ini, const char *casedi
                     if (fabs(o.pi[j][kind][i] - oa.pi[j][kind][i]) > dmax) dmax = fabs(o.pi[j][kind][i] - oa.pi[j][kind][i]);
         fprintf(out, "  dynamic analysis        %8.3f s  (%.3f s CPU: Floquet bases at h and 2h on two threads, u_num, "
                 "reachable sets of every coefficient)  [target < 0.5 s CPU]\n", t_an, cpu_an);
-        fprintf(out, "  dynamic outer lower bound %6.3f s CPU  (the certificate over every phase and torque, every "
-                "reading: the analysis' fastest CPU of 2 runs with it, %.3f s, less that without it, %.3f s; "
-                "a difference, noisy by some 10 ms)  [target < 0.1 s]\n", cpu_with - cpu_nol, cpu_with, cpu_nol);
         char v[64];
         snprintf(v, sizeof v, "%.3f s CPU, %.3f s wall", cpu_an, t_an);
         gq_bench_target("dynamic load-sharing analysis", v, "< 0.5 s CPU", cpu_an < 0.5);
@@ -128,6 +123,9 @@ int gq_bench_loadshare_file(FILE *out, const char *model_ini, const char *casedi
                 o.n_steps, o.n_rhs, o.lam_max_h, o.repeat_rel);
         for (int j = 0; j < c->n_stages; j++) fprintf(out, " %.6f", o.pi_max[j]);
         fprintf(out, ")\n");
+        fprintf(out, "  dynamic reachable sets  %8.3f s CPU  (from the bases: every reading's searches and bounds; of it "
+                "the certified lower outer bound %.3f s CPU, the same without it %.3f s; fastest of 3 each)  "
+                "[target < 0.1 s for the bound]\n", cpu_reach[0], cpu_reach[0] - cpu_reach[1], cpu_reach[1]);
         fprintf(out, "  dynamic ARKODE shooting %8.3f s  (%.3f s CPU; rtol %.1g, %d window(s) of %.4g s, %ld steps, "
                 "%ld rhs; Pi", t_ark, cpu_ark, acfg.rtol, oa.n_shots, oa.window_s, oa.n_steps, oa.n_rhs);
         for (int j = 0; j < c->n_stages; j++) fprintf(out, " %.6f", oa.pi_max[j]);
