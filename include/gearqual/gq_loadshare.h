@@ -274,6 +274,10 @@ typedef struct gq_ls_static_cfg {
     int n_reach_supports;       /* support readings of the model class (default: the static one) */
     gq_ls_supports reach_supports[4];
     char torque_target[64];     /* torque_target: the expected.ini id the torque was fitted to ("" none) */
+    int torque_target_stage;    /* torque_target_stage: 1-based stage of that coefficient (0: none) */
+    double torque_target_precision; /* torque_target_precision: half-width of the target's excess */
+    double bound_rel;           /* interval_bound_rel: the lower bound's stop, fraction of the excess */
+    long bound_max_boxes;       /* interval_bound_max_boxes: box evaluations of the lower bound */
 } gq_ls_static_cfg;
 
 /* Parse [errors.J] and the static keys of [loadshare] (docs/case-format.md). */
@@ -327,11 +331,30 @@ typedef struct gq_ls_interval {
     gq_err_source src[GQ_ERR_MAX_SOURCES];
     double phase_lo_rad[GQ_ERR_MAX_SOURCES], phase_hi_rad[GQ_ERR_MAX_SOURCES];
     long n_eval;
+    /* filled by gq_ls_static_phase_bound: lo_outer <= every phase's sweep maximum */
+    double lo_outer;
+    long bound_boxes;                    /* boxes evaluated */
+    int bound_converged;                 /* 1: lo_outer >= lo - bound_rel (lo - 1) */
 } gq_ls_interval;
 
 int gq_ls_static_phase_interval(const gq_case *c, const gq_model *m, const gq_ls_static *s,
                                 const gq_kinematics *k, const gq_ls_static_cfg *cfg, int j,
                                 gq_ls_interval *out, gq_error *err);
+
+/* Rigorous lower bound of min over phases of stage j's sweep maximum (the
+** same positions as the analysis), into iv->lo_outer (iv from
+** gq_ls_static_phase_interval; its lo is the first incumbent and is lowered,
+** with phase_lo_rad, when the search finds a lower value). Lipschitz branch
+** and bound over the torus of the active sources' phases: Omega_i(t; phi) is
+** affine in each e^{i phi_a} with modulus |A_ia| N r_s / T_s, so on a box of
+** half-widths h about phi_c, max_t Omega_i >= max_t Omega_i(t; phi_c) -
+** sum_a L_ia h_a, and the sweep maximum >= the largest of these over i.
+** Best-first; stops when the smallest open bound is within bound_rel (lo - 1)
+** of the incumbent, or after bound_max_boxes evaluations (lo_outer is then
+** the smallest open bound: still rigorous, looser). Errors: GQ_ENOMEM. */
+int gq_ls_static_phase_bound(const gq_case *c, const gq_model *m, const gq_ls_static *s,
+                             const gq_kinematics *k, const gq_ls_static_cfg *cfg, int j,
+                             gq_ls_interval *iv, gq_error *err);
 
 /* Sweep maximum max_{t,i} Omega_i of stage j for the case's errors with the
 ** source phases replaced by phase_rad (nsrc = gq_errors_sources of cfg->errors),

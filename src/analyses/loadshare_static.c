@@ -566,6 +566,8 @@ typedef struct ls_eval {
     double complex As[GQ_ERR_MAX_SOURCES][GQ_MAX_PLANETS];
     int cls[GQ_ERR_MAX_SOURCES];
     double complex *E;                             /* npos x ncls */
+    double nu[GQ_ERR_MAX_CLASS];                   /* class rates, rad per input rad */
+    double complex Eend[GQ_ERR_MAX_CLASS];         /* E one step after the last position */
     long n_eval;
 } ls_eval;
 
@@ -610,6 +612,10 @@ static ls_eval *ls_eval_alloc(const gq_case *c, const gq_model *m, const gq_ls_s
     for (long p = 0; p < npos; p++) {
         double th_in = 2.0 * GQ_PI * (double)p / ppr / k->carrier[j];
         for (int cl = 0; cl < ncls; cl++) v->E[(size_t)p * ncls + cl] = cexp(I * k->nu[cl] * th_in);
+    }
+    for (int cl = 0; cl < ncls; cl++) {
+        v->nu[cl] = k->nu[cl];
+        v->Eend[cl] = cexp(I * k->nu[cl] * 2.0 * GQ_PI * (double)npos / ppr / k->carrier[j]);
     }
     free(Df);
     free(Ds);
@@ -770,6 +776,412 @@ int gq_ls_static_phase_interval(const gq_case *c, const gq_model *m, const gq_ls
     return GQ_OK;
 }
 
+/* ------------------------------- rigorous lower bound over the phases */
+
+/* The sweep maximum per planet, in real arithmetic over the active classes:
+** Omega_i(p) = scale (F_ip + sum_k Re(B_ik) Er_kp - Im(B_ik) Ei_kp), with F
+** the part without a free phase and B_ik = sum_{a in class k} A_ai e^{i phi_a}. */
+typedef struct ls_fast {
+    int np, nk, nact;
+    long npos;
+    double scale;
+    int act[GQ_ERR_MAX_SOURCES];                   /* source index of each active source */
+    int kof[GQ_ERR_MAX_SOURCES];                   /* its active class */
+    double complex A[GQ_ERR_MAX_SOURCES][GQ_MAX_PLANETS];
+    double L[GQ_ERR_MAX_SOURCES][GQ_MAX_PLANETS];  /* scale |A_ai|: Lipschitz constants */
+    double *F;                                     /* np x npos */
+    double *Er, *Ei;                               /* nk x npos */
+    double *work;                                  /* npos */
+    double drop;                                   /* bound on the sources left out */
+    double gap[GQ_ERR_MAX_SOURCES];                /* largest gap of the source's class angles over
+                                                   ** the positions; 2 pi when no shift symmetry */
+} ls_fast;
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static void ls_fast_free(ls_fast *f) { if (f) { free(f->F); free(f->Er); free(f->Ei); free(f->work); free(f); } }
+
+/* drop_max: sources whose class does not return over the positions (which
+** would break the shift symmetry below) are left out of the search when
+** together they move no Omega_i by more than drop_max; f->drop is that
+** amount, to be subtracted from every bound. */
+static ls_fast *ls_fast_alloc(const ls_eval *v, double drop_max)
+{
+    ls_fast *f = gq_calloc(1, sizeof *f);
+    if (!f) return NULL;
+    int np = v->np, ncls = v->ncls, kcl[GQ_ERR_MAX_CLASS];
+    f->np = np;
+    f->npos = v->npos;
+    f->scale = v->scale;
+    double dsum[GQ_MAX_PLANETS] = {0}, drop = 0;
+    for (int a = 0; a < v->nsrc; a++)
+        if (cabs(v->Eend[v->cls[a]] - 1.0) > 1e-9)
+            for (int i = 0; i < np; i++) dsum[i] += v->scale * cabs(v->As[a][i]);
+    for (int i = 0; i < np; i++) if (dsum[i] > drop) drop = dsum[i];
+    int dropping = drop > 0 && drop <= drop_max;
+    f->drop = dropping ? drop : 0;
+    for (int cl = 0; cl < ncls; cl++) kcl[cl] = -1;
+    for (int a = 0; a < v->nsrc; a++) {
+        double amax = 0;
+        for (int i = 0; i < np; i++) if (cabs(v->As[a][i]) > amax) amax = cabs(v->As[a][i]);
+        if (!(amax > 0)) continue;              /* acts nowhere on this stage: exactly */
+        if (dropping && cabs(v->Eend[v->cls[a]] - 1.0) > 1e-9) continue;
+        int cl = v->cls[a];
+        if (kcl[cl] < 0) kcl[cl] = f->nk++;
+        int b = f->nact++;
+        f->act[b] = a;
+        f->kof[b] = kcl[cl];
+        for (int i = 0; i < np; i++) {
+            f->A[b][i] = v->As[a][i];
+            f->L[b][i] = v->scale * cabs(v->As[a][i]);
+        }
+    }
+    size_t npos = (size_t)v->npos;
+    f->F = gq_calloc((size_t)np * npos, sizeof *f->F);
+    f->Er = gq_calloc((size_t)(f->nk > 0 ? f->nk : 1) * npos, sizeof *f->Er);
+    f->Ei = gq_calloc((size_t)(f->nk > 0 ? f->nk : 1) * npos, sizeof *f->Ei);
+    f->work = gq_calloc((size_t)np * npos, sizeof *f->work);
+    if (!f->F || !f->Er || !f->Ei || !f->work) { ls_fast_free(f); return NULL; }
+    /* Shift symmetry: when the positions span a whole period of every class
+    ** that acts (each E_cl returns to 1 after npos steps) and the part without
+    ** a free phase does not turn, moving every position on by s steps is the
+    ** same sweep as turning each source's phase by nu_cl theta_s. So the
+    ** sweep maximum at phi equals that at phi + nu theta_s for every s, and a
+    ** source's phase need only range over the largest gap of its class
+    ** angles {nu_cl theta_s mod 2 pi}. */
+    int shift_ok = npos > 1;
+    for (int cl = 0; cl < ncls && shift_ok; cl++) {
+        int used = kcl[cl] >= 0;
+        for (int i = 0; i < np; i++) if (cabs(v->Afix[i][cl]) > 0 && v->nu[cl] != 0) shift_ok = 0;
+        if (used && cabs(v->Eend[cl] - 1.0) > 1e-9) shift_ok = 0;
+    }
+    double *ang = shift_ok ? gq_calloc(npos, sizeof *ang) : NULL;
+    for (int b = 0; b < f->nact; b++) {
+        f->gap[b] = 2.0 * GQ_PI;
+        if (!ang) continue;
+        int cl = v->cls[f->act[b]];
+        for (size_t p = 0; p < npos; p++) {
+            double x = fmod(carg(v->E[p * ncls + cl]), 2.0 * GQ_PI);
+            ang[p] = x < 0 ? x + 2.0 * GQ_PI : x;
+        }
+        qsort(ang, npos, sizeof *ang, cmp_double);
+        double g = ang[0] + 2.0 * GQ_PI - ang[npos - 1];
+        for (size_t p = 1; p < npos; p++) if (ang[p] - ang[p - 1] > g) g = ang[p] - ang[p - 1];
+        f->gap[b] = g * (1 + 1e-12) + 1e-12;   /* round-off of the angles: a little wider */
+    }
+    free(ang);
+    for (size_t p = 0; p < npos; p++) {
+        const double complex *E = v->E + p * ncls;
+        for (int i = 0; i < np; i++) {
+            double w = v->W0[i];
+            for (int cl = 0; cl < ncls; cl++) w += creal(v->Afix[i][cl] * E[cl]);
+            f->F[(size_t)i * npos + p] = w;
+        }
+        for (int cl = 0; cl < ncls; cl++)
+            if (kcl[cl] >= 0) {
+                f->Er[(size_t)kcl[cl] * npos + p] = creal(E[cl]);
+                f->Ei[(size_t)kcl[cl] * npos + p] = cimag(E[cl]);
+            }
+    }
+    return f;
+}
+
+typedef struct ls_box {
+    double lb;                              /* rigorous: no phase of the box goes below it */
+    double c[GQ_ERR_MAX_SOURCES], h[GQ_ERR_MAX_SOURCES];
+    int *cand, ncand;                       /* (planet, position) terms that can hold the
+                                            ** maximum somewhere in the box: i npos + p */
+} ls_box;
+
+/* Evaluate box b: its centre's sweep maximum (returned) and its bound.
+** Three rigorous bounds, the largest kept: the parent's (it holds on the
+** child); per planet, the centre's maximum less sum_a L_ia h_a; and a dual
+** bound on the K largest (planet, position) terms at the centre: for weights
+** mu on them (mu >= 0, sum 1), max_ip g_ip >= sum mu g_ip, whose minimum over
+** the box is exact term by term, sum mu F + sum_a min_{|d| <= h_a}
+** Re(C_a(mu) e^{i(c_a + d)}) with C_a(mu) = sum mu c_aip; at a minimum of the
+** maximum the active terms' gradients balance, so suitable weights make the
+** loss second order in h. mu by a few Frank-Wolfe steps (any mu is valid). */
+#define LS_BOX_K 16
+#define LS_FW_STEPS 8
+
+/* min over |d| <= h of Re(z e^{i d}), 0 <= h <= pi (ch, sh: cos h, sin h):
+** r cos(min(|arg z| + h, pi)) in closed form */
+static double arc_min(double complex z, double ch, double sh)
+{
+    double r = cabs(z), x = creal(z);
+    return x > -r * ch ? x * ch - fabs(cimag(z)) * sh : -r;
+}
+
+typedef struct ls_dual {
+    int n;                                            /* candidates */
+    double F[LS_BOX_K];                               /* scaled fixed part */
+    double complex cz[LS_BOX_K][GQ_ERR_MAX_SOURCES];  /* scale A_ai E(p) e^{i c_a} */
+} ls_dual;
+
+/* The dual bound of the weights (1 - g) mu + g e_q, from mu's sums Fm, zm. */
+static double dual_mix(const ls_dual *d, int na, double Fm, const double complex *zm, int q, double g,
+                       const double *ch, const double *sh)
+{
+    double v = (1 - g) * Fm + g * d->F[q];
+    for (int a = 0; a < na; a++) v += arc_min((1 - g) * zm[a] + g * d->cz[q][a], ch[a], sh[a]);
+    return v;
+}
+
+static double ls_box_eval(const ls_fast *f, ls_box *b, double parent_lb, double skip_above, const int *pc,
+                          int pn)
+{
+    int np = f->np, na = f->nact;
+    long npos = f->npos;
+    double br[GQ_MAX_PLANETS][GQ_ERR_MAX_CLASS], bi[GQ_MAX_PLANETS][GQ_ERR_MAX_CLASS];
+    memset(br, 0, sizeof br);
+    memset(bi, 0, sizeof bi);
+    double complex rot[GQ_ERR_MAX_SOURCES];
+    for (int a = 0; a < na; a++) {
+        rot[a] = cexp(I * b->c[a]);
+        for (int i = 0; i < np; i++) {
+            double complex z = f->A[a][i] * rot[a];
+            br[i][f->kof[a]] += creal(z);
+            bi[i][f->kof[a]] += cimag(z);
+        }
+    }
+    /* the centre: every planet and position; the K largest terms kept */
+    double topv[LS_BOX_K];
+    int topi[LS_BOX_K];
+    long topp[LS_BOX_K];
+    int nt = 0;
+    double fmax = -INFINITY, lb = -INFINITY;
+    /* the centre on the terms that can hold the maximum in the parent (every
+    ** term at the root): the maximum there is exact, since the box lies in
+    ** the parent; then the terms that can hold it in this box are kept */
+    double *w = f->work, dsum[GQ_MAX_PLANETS];
+    for (int i = 0; i < np; i++) {
+        dsum[i] = 0;
+        for (int a = 0; a < na; a++) dsum[i] += f->L[a][i] * b->h[a];
+    }
+    int i = 0;   /* the list is ascending in i npos + p: planet by planet */
+    for (int q = 0; q < pn; q++) {
+        while (pc[q] >= (i + 1) * (int)npos) i++;
+        long p = pc[q] - i * (int)npos;
+        double x = f->F[pc[q]];
+        for (int k = 0; k < f->nk; k++)
+            x += br[i][k] * f->Er[(size_t)k * npos + p] - bi[i][k] * f->Ei[(size_t)k * npos + p];
+        w[q] = x * f->scale;
+        if (w[q] > fmax) fmax = w[q];
+        if (w[q] - dsum[i] > lb) lb = w[q] - dsum[i];
+        if (nt < LS_BOX_K || w[q] > topv[nt - 1]) {   /* insertion into the sorted top list */
+            int at = nt < LS_BOX_K ? nt++ : nt - 1;
+            while (at > 0 && topv[at - 1] < w[q]) {
+                topv[at] = topv[at - 1]; topi[at] = topi[at - 1]; topp[at] = topp[at - 1];
+                at--;
+            }
+            topv[at] = w[q]; topi[at] = i; topp[at] = p;
+        }
+    }
+    int nc = 0;
+    b->cand = malloc((size_t)(pn > 0 ? pn : 1) * sizeof *b->cand);
+    if (!b->cand) return NAN;
+    i = 0;
+    for (int q = 0; q < pn; q++) {
+        while (pc[q] >= (i + 1) * (int)npos) i++;
+        if (w[q] + dsum[i] >= lb) b->cand[nc++] = pc[q];
+    }
+    b->ncand = nc;
+    /* already decided by the first-order bound: the dual is not needed */
+    if (lb >= skip_above || nt < 1) {
+        b->lb = lb > parent_lb ? lb : parent_lb;
+        return fmax;
+    }
+    /* the dual bound on the top terms */
+    ls_dual du;
+    du.n = nt;
+    for (int q = 0; q < nt; q++) {
+        int i = topi[q];
+        long p = topp[q];
+        du.F[q] = f->scale * f->F[(size_t)i * npos + p];  /* F is np x npos: i npos + p */
+        for (int a = 0; a < na; a++) {
+            double complex E = f->Er[(size_t)f->kof[a] * npos + p] + I * f->Ei[(size_t)f->kof[a] * npos + p];
+            du.cz[q][a] = f->scale * f->A[a][i] * E * rot[a];
+        }
+    }
+    double ch[GQ_ERR_MAX_SOURCES], sh[GQ_ERR_MAX_SOURCES];
+    for (int a = 0; a < na; a++) { ch[a] = cos(b->h[a]); sh[a] = sin(b->h[a]); }
+    double Fm = du.F[0];            /* mu = e_0: its sums */
+    double complex zm[GQ_ERR_MAX_SOURCES];
+    for (int a = 0; a < na; a++) zm[a] = du.cz[0][a];
+    double v = dual_mix(&du, na, Fm, zm, 0, 0, ch, sh);
+    for (int it = 0; it < LS_FW_STEPS && nt > 1; it++) {
+        /* the box's worst point for mu: each phase at its term's minimum */
+        double complex ed[GQ_ERR_MAX_SOURCES];
+        for (int a = 0; a < na; a++) {
+            double r = cabs(zm[a]);
+            if (creal(zm[a]) > -r * ch[a]) ed[a] = ch[a] + I * (cimag(zm[a]) >= 0 ? sh[a] : -sh[a]);
+            else ed[a] = r > 0 ? -conj(zm[a]) / r : 1;
+        }
+        int qb = 0;
+        double sb = -INFINITY;
+        for (int q = 0; q < nt; q++) {
+            double x = du.F[q];
+            for (int a = 0; a < na; a++) x += creal(du.cz[q][a] * ed[a]);
+            if (x > sb) { sb = x; qb = q; }
+        }
+        if (sb <= v + 1e-15) break;   /* no term gains: mu is optimal among these */
+        /* line search on the concave v((1 - g) mu + g e_qb) */
+        double lo = 0, hi = 1, bestg = 0, bestv = v;
+        for (int r = 0; r < 8; r++) {
+            double g1 = lo + (hi - lo) / 3, g2 = hi - (hi - lo) / 3;
+            double v1 = dual_mix(&du, na, Fm, zm, qb, g1, ch, sh), v2 = dual_mix(&du, na, Fm, zm, qb, g2, ch, sh);
+            if (v1 > bestv) { bestv = v1; bestg = g1; }
+            if (v2 > bestv) { bestv = v2; bestg = g2; }
+            if (v1 < v2) lo = g1; else hi = g2;
+        }
+        if (!(bestg > 0)) break;
+        Fm = (1 - bestg) * Fm + bestg * du.F[qb];
+        for (int a = 0; a < na; a++) zm[a] = (1 - bestg) * zm[a] + bestg * du.cz[qb][a];
+        v = bestv;
+    }
+    /* v is the value of the mu reached (each dual_value is exact for its mu) */
+    if (v > lb) lb = v;
+    b->lb = lb > parent_lb ? lb : parent_lb;
+    return fmax;
+}
+
+/* binary min-heap of boxes by lb */
+static void heap_push(ls_box *h, long *n, const ls_box *b)
+{
+    long i = (*n)++;
+    h[i] = *b;
+    while (i > 0) {
+        long p = (i - 1) / 2;
+        if (h[p].lb <= h[i].lb) break;
+        ls_box t = h[p]; h[p] = h[i]; h[i] = t;
+        i = p;
+    }
+}
+
+static ls_box heap_pop(ls_box *h, long *n)
+{
+    ls_box top = h[0];
+    h[0] = h[--(*n)];
+    long i = 0;
+    for (;;) {
+        long l = 2 * i + 1, r = l + 1, s = i;
+        if (l < *n && h[l].lb < h[s].lb) s = l;
+        if (r < *n && h[r].lb < h[s].lb) s = r;
+        if (s == i) break;
+        ls_box t = h[s]; h[s] = h[i]; h[i] = t;
+        i = s;
+    }
+    return top;
+}
+
+int gq_ls_static_phase_bound(const gq_case *c, const gq_model *m, const gq_ls_static *s,
+                             const gq_kinematics *k, const gq_ls_static_cfg *cfg, int j,
+                             gq_ls_interval *iv, gq_error *err)
+{
+    long budget = cfg->bound_max_boxes > 0 ? cfg->bound_max_boxes : 5000;
+    double rel = cfg->bound_rel > 0 ? cfg->bound_rel : 0.02;
+    ls_eval *v = ls_eval_alloc(c, m, s, k, cfg, j, iv->src, iv->nsrc, cfg->positions_per_rev);
+    ls_fast *f = v ? ls_fast_alloc(v, 0.1 * rel * (iv->lo > 1 ? iv->lo - 1 : 0)) : NULL;
+    ls_box *heap = f ? gq_calloc((size_t)budget + 2, sizeof *heap) : NULL;
+    if (!f || !heap) {
+        ls_fast_free(f);
+        ls_eval_free(v);
+        free(heap);
+        return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare: out of memory (phase bound)");
+    }
+    int n = f->nact;
+    double U = iv->lo, xbest[GQ_ERR_MAX_SOURCES];
+    int improved = 0;
+    ls_box b0;
+    memset(&b0, 0, sizeof b0);
+    int red = -1;   /* the source whose phase the shift symmetry confines to its gap */
+    for (int a = 0; a < n; a++)
+        if (f->gap[a] < 2.0 * GQ_PI && (red < 0 || f->gap[a] < f->gap[red])) red = a;
+    for (int a = 0; a < n; a++) {
+        b0.h[a] = a == red ? 0.5 * f->gap[a] : GQ_PI;
+        b0.c[a] = b0.h[a];
+    }
+    int *all = gq_calloc((size_t)f->np * (size_t)f->npos, sizeof *all);
+    if (!all) {
+        ls_fast_free(f);
+        ls_eval_free(v);
+        free(heap);
+        return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare: out of memory (phase bound)");
+    }
+    for (long q = 0; q < (long)f->np * f->npos; q++) all[q] = (int)q;
+    double f0 = ls_box_eval(f, &b0, -INFINITY, INFINITY, all, f->np * (int)f->npos);
+    free(all);
+    int oom = !b0.cand;
+    long nbox = 1, nh = 0;
+    if (f0 < U) { U = f0; memcpy(xbest, b0.c, sizeof xbest); improved = 1; }
+    double pruned = INFINITY;   /* smallest bound of a box dropped as decided */
+    heap_push(heap, &nh, &b0);
+    double lb = b0.lb;
+    while (nh > 0) {
+        double eps = rel * (U > 1 ? U - 1 : 0);
+        if (heap[0].lb >= U - eps || nbox + 2 > budget) break;
+        if (oom) break;
+        ls_box p = heap_pop(heap, &nh);
+        /* split the coordinate with the largest bound loss */
+        int d = 0;
+        double dl = -1;
+        for (int a = 0; a < n; a++) {
+            double l = 0;
+            for (int i = 0; i < f->np; i++) if (f->L[a][i] > l) l = f->L[a][i];
+            if (l * p.h[a] > dl) { dl = l * p.h[a]; d = a; }
+        }
+        for (int side = -1; side <= 1; side += 2) {
+            ls_box ch = p;
+            ch.h[d] = 0.5 * p.h[d];
+            ch.c[d] = p.c[d] + side * ch.h[d];
+            double fc = ls_box_eval(f, &ch, p.lb, U - rel * (U > 1 ? U - 1 : 0), p.cand, p.ncand);
+            nbox++;
+            if (!ch.cand) { oom = 1; break; }
+            if (fc < U) { U = fc; memcpy(xbest, ch.c, sizeof xbest); improved = 1; }
+            if (ch.lb >= U - rel * (U > 1 ? U - 1 : 0)) {
+                if (ch.lb < pruned) pruned = ch.lb;
+                free(ch.cand);
+            } else {
+                heap_push(heap, &nh, &ch);
+            }
+        }
+        free(p.cand);
+    }
+    lb = nh > 0 ? heap[0].lb : INFINITY;
+    for (long q = 0; q < nh; q++) free(heap[q].cand);
+    if (oom) {
+        ls_fast_free(f);
+        ls_eval_free(v);
+        free(heap);
+        return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare: out of memory (phase bound)");
+    }
+    if (pruned < lb) lb = pruned;
+    if (!(lb <= U)) lb = U;   /* every box decided at its first evaluation */
+    /* the sources left out move the maximum by at most f->drop */
+    iv->lo_outer = lb - f->drop;
+    iv->bound_boxes = nbox;
+    iv->bound_converged = iv->lo_outer >= U - rel * (U > 1 ? U - 1 : 0) - 1e-15;
+    if (improved) {   /* the incumbent of the search, with every source: a value reached */
+        double phi[GQ_ERR_MAX_SOURCES];
+        memcpy(phi, iv->phase_lo_rad, sizeof phi);
+        for (int a = 0; a < n; a++) phi[f->act[a]] = xbest[a];
+        double fv = ls_eval_max(v, phi);
+        if (fv < iv->lo) {
+            iv->lo = fv;
+            memcpy(iv->phase_lo_rad, phi, sizeof phi);
+        }
+    }
+    ls_eval_free(v);
+    ls_fast_free(f);
+    free(heap);
+    return GQ_OK;
+}
+
 /* -------------------------------------------------------------- analysis */
 
 int gq_ls_static_cfg_parse(gq_ini *ini, const gq_case *c, gq_ls_static_cfg *cfg, gq_error *err)
@@ -807,6 +1219,46 @@ int gq_ls_static_cfg_parse(gq_ini *ini, const gq_case *c, gq_ls_static_cfg *cfg,
                             "check id longer than %d characters", (int)sizeof cfg->torque_target - 1);
     }
     snprintf(cfg->torque_target, sizeof cfg->torque_target, "%s", tt);
+    /* the calibration's stage and the precision of its target: they condition
+    ** the reachable sets on the calibration (inputs that do not reproduce the
+    ** target are not the study's inputs) */
+    int tstage = 0;
+    if ((rc = gq_ini_get_int(ini, "loadshare", "torque_target_stage", 0, 1, c->n_stages, 0, &tstage,
+                             err)) ||
+        (rc = gq_ini_get_real(ini, "loadshare", "torque_target_precision", GQ_DIM_NONE, GQ_POS, 0,
+                              &cfg->torque_target_precision, err)))
+        return rc;
+    cfg->torque_target_stage = tstage;
+    {
+        const gq_ini_entry *te = gq_ini_find(ini, "loadshare", "torque_target");
+        const gq_ini_entry *se = gq_ini_find(ini, "loadshare", "torque_target_stage");
+        const gq_ini_entry *pe = gq_ini_find(ini, "loadshare", "torque_target_precision");
+        if (!cfg->torque_target[0] && (se || pe))
+            return gq_error_set(err, GQ_EINPUT, ini->path, (se ? se : pe)->line,
+                                se ? "loadshare.torque_target_stage" : "loadshare.torque_target_precision",
+                                "given without torque_target: there is no calibration to condition on");
+        if (cfg->torque_target[0] && (!se || !pe))
+            return gq_error_set(err, GQ_EINPUT, ini->path, te ? te->line : 0,
+                                !se ? "loadshare.torque_target_stage" : "loadshare.torque_target_precision",
+                                "torque_target needs %s: %s", !se ? "torque_target_stage" : "torque_target_precision",
+                                !se ? "the stage (1..N) whose static coefficient sJ_max is the target"
+                                    : "the half-width of the target's excess over 1 that counts as reproducing "
+                                      "it (e.g. half its last printed digit)");
+    }
+    if ((rc = gq_ini_get_real(ini, "loadshare", "interval_bound_rel", GQ_DIM_NONE, GQ_POS, 0.02,
+                              &cfg->bound_rel, err)))
+        return rc;
+    {
+        int nb = 0;
+        if ((rc = gq_ini_get_int(ini, "loadshare", "interval_bound_max_boxes", 0, 1, 100000000, 5000, &nb,
+                                 err)))
+            return rc;
+        cfg->bound_max_boxes = nb;
+        const gq_ini_entry *be = gq_ini_find(ini, "loadshare", "interval_bound_rel");
+        if (be && !(cfg->bound_rel < 1))
+            return gq_error_set(err, GQ_EINPUT, ini->path, be->line, "loadshare.interval_bound_rel",
+                                "%g: the stop is a fraction of the excess, below 1", cfg->bound_rel);
+    }
     if ((rc = gq_ini_get_int(ini, "loadshare", "interval_positions_per_rev", 0, 4, 100000, 90,
                              &cfg->interval_positions_per_rev, err)) ||
         (rc = gq_ini_get_int(ini, "loadshare", "interval_max_eval", 0, 10, 10000000, 2000,
@@ -928,26 +1380,138 @@ static int put_text(gq_results *res, int stage, const char *name, const char *te
     return gq_results_put_text(res, key, text, err);
 }
 
-/* The intervals of stage j: over the phases at the case's supports and torque
-** (sJ_max_phase_interval) and over the model class -- every support reading
-** of reachable_supports, every torque of torque_range, every phase
-** (sJ_max_reachable). Omega - 1 scales as 1/T exactly (W0 and T_s are
-** proportional to T, the influence matrix S does not depend on it), so the
-** torque range is two scalings of the phase interval of each reading. */
-static int st_intervals(const gq_case *c, const gq_model *m, const gq_ls_static *s,
-                        const gq_kinematics *k, const gq_ls_static_cfg *cfg, int j,
-                        gq_results *res, gq_error *err)
+/* Phases of every source, as text. */
+static void all_phase_text(const gq_ls_interval *iv, const double *phi, char *buf, size_t n)
 {
-    gq_ls_interval iv;
-    int rc = gq_ls_static_phase_interval(c, m, s, k, cfg, j, &iv, err);
-    if (rc) return rc;
-    char t1[512];
-    if ((rc = put_pair(res, j, "max_phase_interval", iv.lo, iv.hi, err))) return rc;
-    stage_phase_text(&iv, iv.phase_lo_rad, j, t1, sizeof t1);
-    if ((rc = put_text(res, j, "max_phase_interval_argmin", t1, err))) return rc;
-    stage_phase_text(&iv, iv.phase_hi_rad, j, t1, sizeof t1);
-    if ((rc = put_text(res, j, "max_phase_interval_argmax", t1, err))) return rc;
+    if (iv->nsrc == 0) snprintf(buf, n, "no eccentricity");
+    else gq_errors_phase_text(iv->src, iv->nsrc, phi, buf, n);
+}
 
+/* The sets of every stage, accumulated over the support readings. */
+typedef struct st_sets {
+    double flo[GQ_MAX_STAGES], fhi[GQ_MAX_STAGES];     /* free: every torque of the range */
+    double clo[GQ_MAX_STAGES], chi[GQ_MAX_STAGES];     /* conditioned, reached (inner) */
+    double olo[GQ_MAX_STAGES], ohi[GQ_MAX_STAGES];     /* conditioned, rigorous (outer) */
+    char falo[GQ_MAX_STAGES][800], fahi[GQ_MAX_STAGES][800];
+    char calo[GQ_MAX_STAGES][900], cahi[GQ_MAX_STAGES][900];
+    long nev[GQ_MAX_STAGES], nbox[GQ_MAX_STAGES];
+    double e_c, e_lo, e_hi;                            /* the target's excess band */
+    double tin[2], tout[2];                            /* admissible torques, inner and outer */
+    char adm[1200];                                    /* the readings' admissibility */
+} st_sets;
+
+/* The conditioned sets under one support reading (sr, called name), stage
+** t the calibration target, iv[] its phase intervals at the case's torque. */
+static int st_condition(const gq_case *c, const gq_model *m, const gq_ls_static *sr,
+                        const gq_kinematics *k, const gq_ls_static_cfg *cfg, int t, const char *name,
+                        double tmin, double tmax, gq_ls_interval *iv, st_sets *z, gq_error *err)
+{
+    int ns = m->n_stages, rc;
+    double t0 = fabs(c->input_torque_Nm);
+    size_t l = strlen(z->adm);
+    /* the torques that reproduce the target: hi_t is exact; lo_t' from the bound */
+    double ta_hi = t0 * (iv[t].hi - 1.0) / z->e_lo;
+    if (ta_hi > tmax) ta_hi = tmax;
+    if (ta_hi < tmin) {
+        snprintf(z->adm + l, sizeof z->adm - l, "%s%s: not admissible (its largest stage %d coefficient "
+                 "over every phase, %.6g at %.4g N m, reproduces the target's excess %.4g only at "
+                 "%.3g N m or less, below torque_range %.4g N m)", l ? "; " : "", name, t + 1, iv[t].hi,
+                 t0, z->e_lo, t0 * (iv[t].hi - 1.0) / z->e_lo, tmin);
+        return GQ_OK;
+    }
+    if ((rc = gq_ls_static_phase_bound(c, m, sr, k, cfg, t, &iv[t], err))) return rc;
+    z->nbox[t] += iv[t].bound_boxes;
+    double ta_lo_o = t0 * (iv[t].lo_outer - 1.0) / z->e_hi, ta_lo = t0 * (iv[t].lo - 1.0) / z->e_hi;
+    if (ta_lo_o < tmin) ta_lo_o = tmin;
+    if (ta_lo < tmin) ta_lo = tmin;
+    if (ta_lo_o < z->tout[0]) z->tout[0] = ta_lo_o;
+    if (ta_hi > z->tout[1]) z->tout[1] = ta_hi;
+    if (ta_lo <= ta_hi) {
+        if (ta_lo < z->tin[0]) z->tin[0] = ta_lo;
+        if (ta_hi > z->tin[1]) z->tin[1] = ta_hi;
+    }
+    snprintf(z->adm + l, sizeof z->adm - l, "%s%s: admissible, input torque %.4g .. %.4g N m reached "
+             "(rigorous %.4g .. %.4g)", l ? "; " : "", name, ta_lo, ta_hi, ta_lo_o, ta_hi);
+    char t2[512];
+    for (int j = 0; j < ns; j++) {
+        if (j == t) continue;
+        if ((rc = gq_ls_static_phase_bound(c, m, sr, k, cfg, j, &iv[j], err))) return rc;
+        z->nbox[j] += iv[j].bound_boxes;
+        /* outer: every admissible input lies inside */
+        double ends[2] = {ta_lo_o, ta_hi};
+        for (int e = 0; e < 2; e++) {
+            double lo = 1.0 + (iv[j].lo_outer - 1.0) * t0 / ends[e];
+            double hi = 1.0 + (iv[j].hi - 1.0) * t0 / ends[e];
+            if (lo < z->olo[j]) z->olo[j] = lo;
+            if (hi > z->ohi[j]) z->ohi[j] = hi;
+        }
+        /* inner: evaluated admissible inputs, the extreme phase sets of t and j combined
+        ** (stage j's sources from the second, every other source from the first) */
+        double phi0[GQ_ERR_MAX_SOURCES];
+        for (int a = 0; a < iv[j].nsrc; a++)
+            phi0[a] = gq_errors_source_ecc((gq_errors *)&cfg->errors, &iv[j].src[a])->phase_rad;
+        const double *cand[7][2] = {
+            {iv[t].phase_hi_rad, iv[j].phase_lo_rad}, {iv[t].phase_lo_rad, iv[j].phase_hi_rad},
+            {iv[j].phase_lo_rad, iv[j].phase_lo_rad}, {iv[j].phase_hi_rad, iv[j].phase_hi_rad},
+            {iv[t].phase_hi_rad, iv[t].phase_hi_rad}, {iv[t].phase_lo_rad, iv[t].phase_lo_rad},
+            {phi0, phi0}};
+        for (int q = 0; q < 7; q++) {
+            double ph[GQ_ERR_MAX_SOURCES];
+            for (int a = 0; a < iv[j].nsrc; a++)
+                ph[a] = iv[j].src[a].stage == j ? cand[q][1][a] : cand[q][0][a];
+            double ft = gq_ls_static_max_at(c, m, sr, k, cfg, t, ph, cfg->positions_per_rev);
+            double fj = gq_ls_static_max_at(c, m, sr, k, cfg, j, ph, cfg->positions_per_rev);
+            if (!(ft - 1.0 > 0) || !isfinite(fj)) continue;
+            double ta = t0 * (ft - 1.0) / z->e_hi, tb = t0 * (ft - 1.0) / z->e_lo;
+            if (ta < tmin) ta = tmin;
+            if (tb > tmax) tb = tmax;
+            if (!(ta <= tb)) continue;   /* no torque of the range reproduces the target */
+            double ts[2] = {ta, tb};
+            for (int e = 0; e < 2; e++) {
+                double v = 1.0 + (fj - 1.0) * t0 / ts[e], vt = 1.0 + (ft - 1.0) * t0 / ts[e];
+                if (!(v < z->clo[j] || v > z->chi[j])) continue;
+                all_phase_text(&iv[j], ph, t2, sizeof t2);
+                char *dst = v < z->clo[j] ? z->calo[j] : z->cahi[j];
+                if (v < z->clo[j]) z->clo[j] = v;
+                if (v > z->chi[j]) z->chi[j] = v;
+                snprintf(dst, 900, "supports %s, input torque %.4g N m (stage %d coefficient %.5g "
+                         "there), phases %s", name, ts[e], t + 1, vt, t2);
+            }
+        }
+    }
+    return GQ_OK;
+}
+
+/* The intervals of every stage, over the phases at the case's supports and
+** torque (sJ_max_phase_interval, with its rigorous outer bound
+** sJ_max_phase_interval_outer) and over the model class: every support
+** reading of reachable_supports, every torque of torque_range, every phase.
+** Omega - 1 scales as 1/T exactly (W0 and T_s are proportional to T, the
+** influence matrix S does not depend on it), so a torque is a scaling of the
+** phase interval of each reading.
+**   sJ_max_reachable_free: the model class as stated (every torque).
+**   With a calibration target (torque_target, stage t, precision d): only
+**   the inputs that reproduce it are the study's inputs. Stage t's
+**   coefficient at the case's inputs, Omega_t0 (the torque was fitted to the
+**   target), fixes the target excess e in [Omega_t0 - 1 - d, Omega_t0 - 1 + d];
+**   phases phi and torque T reproduce it when (Omega_t(phi; T0) - 1) T0 / T
+**   is in that band, so T in [T0 (lo_t - 1) / e_hi, T0 (hi_t - 1) / e_lo]
+**   (intersected with torque_range; torque_admissible_Nm), and every other
+**   stage j reaches sJ_max_reachable: the values of evaluated admissible
+**   inputs (the extreme phase sets of t and j combined, each with its
+**   admissible torques: an inner bound), and sJ_max_reachable_outer:
+**   1 + (lo_j' - 1) T0 / T_max .. 1 + (hi_j - 1) T0 / T_min with hi exact,
+**   lo' rigorous (gq_ls_static_phase_bound) and T_min from stage t's
+**   rigorous lo' (every admissible input lies inside). A reading whose
+**   rigorous torque interval is empty cannot reproduce the target and leaves
+**   the admissible class (admissible_readings says so). Without a target,
+**   sJ_max_reachable is the free set. */
+static int st_intervals(const gq_case *c, const gq_model *m, const gq_ls_static *s,
+                        const gq_kinematics *k, const gq_ls_static_cfg *cfg, gq_results *res,
+                        gq_error *err)
+{
+    int ns = m->n_stages, t = cfg->torque_target_stage - 1, rc = GQ_OK;
+    if (t >= ns) t = -1;
     double t0 = fabs(c->input_torque_Nm), tmin = cfg->torque_range_Nm[0],
            tmax = cfg->torque_range_Nm[1];
     if (!(tmin > 0) || !(tmax >= tmin)) tmin = tmax = t0;   /* no range given */
@@ -955,44 +1519,119 @@ static int st_intervals(const gq_case *c, const gq_model *m, const gq_ls_static 
     int nread = cfg->n_reach_supports;
     const gq_ls_supports *reads = nread > 0 ? cfg->reach_supports : &only;
     if (nread <= 0) nread = 1;
-    double rlo = INFINITY, rhi = -INFINITY;
-    char alo[800] = "", ahi[800] = "";
-    long nev = iv.n_eval;
-    for (int r = 0; r < nread; r++) {
+    gq_ls_interval *iv = gq_calloc((size_t)ns, sizeof *iv);
+    st_sets *z = gq_calloc(1, sizeof *z);
+    if (!iv || !z) {
+        free(iv);
+        free(z);
+        return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare: out of memory");
+    }
+    char t1[512];
+    for (int j = 0; j < ns; j++) {
+        z->flo[j] = z->clo[j] = z->olo[j] = INFINITY;
+        z->fhi[j] = z->chi[j] = z->ohi[j] = -INFINITY;
+    }
+    z->tin[0] = z->tout[0] = INFINITY;
+    z->tin[1] = z->tout[1] = -INFINITY;
+    if (t >= 0) {   /* the target band: the calibrated coefficient at the case's inputs +- the precision */
+        gq_err_source src[GQ_ERR_MAX_SOURCES];
+        double phi0[GQ_ERR_MAX_SOURCES];
+        int nsrc = gq_errors_sources(&cfg->errors, src);
+        for (int a = 0; a < nsrc; a++)
+            phi0[a] = gq_errors_source_ecc((gq_errors *)&cfg->errors, &src[a])->phase_rad;
+        z->e_c = gq_ls_static_max_at(c, m, s, k, cfg, t, phi0, cfg->positions_per_rev) - 1.0;
+        z->e_lo = z->e_c - cfg->torque_target_precision;
+        z->e_hi = z->e_c + cfg->torque_target_precision;
+        if (!(z->e_lo > 0))
+            rc = gq_error_set(err, GQ_EINPUT, c->model_path, 0, "loadshare.torque_target_precision",
+                              "stage %d's coefficient at the case's inputs is %.6g: its excess is not "
+                              "above the precision %g, so no band of torques reproduces it", t + 1,
+                              1.0 + z->e_c, cfg->torque_target_precision);
+    }
+    for (int r = 0; r < nread && !rc; r++) {
         const gq_ls_supports *sup = &reads[r];
-        gq_ls_interval ir;
+        int is_static = sup->reading == cfg->supports.reading && sup->floating == cfg->supports.floating;
         const gq_ls_static *sr = s;
         gq_ls_static *own = NULL;
-        if (sup->reading != cfg->supports.reading || sup->floating != cfg->supports.floating) {
-            if ((rc = gq_ls_static_alloc(c, m, sup, &own, err))) return rc;
+        if (!is_static) {
+            if ((rc = gq_ls_static_alloc(c, m, sup, &own, err))) break;
             sr = own;
-            rc = gq_ls_static_phase_interval(c, m, sr, k, cfg, j, &ir, err);
-            gq_ls_static_free(own);
-            if (rc) return rc;
-        } else {
-            ir = iv;
         }
-        nev += sr == s ? 0 : ir.n_eval;
+        for (int j = 0; j < ns && !rc; j++) {
+            rc = gq_ls_static_phase_interval(c, m, sr, k, cfg, j, &iv[j], err);
+            iv[j].lo_outer = NAN;
+            z->nev[j] += iv[j].n_eval;
+        }
         char name[160];
         gq_ls_supports_name(sup, c->n_stages, name, sizeof name);
-        double lo = 1.0 + (ir.lo - 1.0) * t0 / tmax, hi = 1.0 + (ir.hi - 1.0) * t0 / tmin;
-        if (lo < rlo) {
-            rlo = lo;
-            stage_phase_text(&ir, ir.phase_lo_rad, j, t1, sizeof t1);
-            snprintf(alo, sizeof alo, "supports %s, input torque %.4g N m, phases %s", name, tmax, t1);
+        for (int j = 0; j < ns && !rc; j++) {   /* the free set: every torque of the range */
+            double lo = 1.0 + (iv[j].lo - 1.0) * t0 / tmax, hi = 1.0 + (iv[j].hi - 1.0) * t0 / tmin;
+            if (lo < z->flo[j]) {
+                z->flo[j] = lo;
+                stage_phase_text(&iv[j], iv[j].phase_lo_rad, j, t1, sizeof t1);
+                snprintf(z->falo[j], sizeof z->falo[j], "supports %s, input torque %.4g N m, phases %s",
+                         name, tmax, t1);
+            }
+            if (hi > z->fhi[j]) {
+                z->fhi[j] = hi;
+                stage_phase_text(&iv[j], iv[j].phase_hi_rad, j, t1, sizeof t1);
+                snprintf(z->fahi[j], sizeof z->fahi[j], "supports %s, input torque %.4g N m, phases %s",
+                         name, tmin, t1);
+            }
         }
-        if (hi > rhi) {
-            rhi = hi;
-            stage_phase_text(&ir, ir.phase_hi_rad, j, t1, sizeof t1);
-            snprintf(ahi, sizeof ahi, "supports %s, input torque %.4g N m, phases %s", name, tmin, t1);
+        if (!rc && t >= 0) rc = st_condition(c, m, sr, k, cfg, t, name, tmin, tmax, iv, z, err);
+        for (int j = 0; j < ns && !rc && is_static; j++) {   /* at the case's supports and torque */
+            if ((rc = put_pair(res, j, "max_phase_interval", iv[j].lo, iv[j].hi, err))) break;
+            stage_phase_text(&iv[j], iv[j].phase_lo_rad, j, t1, sizeof t1);
+            if ((rc = put_text(res, j, "max_phase_interval_argmin", t1, err))) break;
+            stage_phase_text(&iv[j], iv[j].phase_hi_rad, j, t1, sizeof t1);
+            if ((rc = put_text(res, j, "max_phase_interval_argmax", t1, err))) break;
+            if (isfinite(iv[j].lo_outer) &&
+                ((rc = put_pair(res, j, "max_phase_interval_outer", iv[j].lo_outer, iv[j].hi, err)) ||
+                 (rc = put(res, j, "bound_converged", "-", iv[j].bound_converged, err))))
+                break;
         }
+        gq_ls_static_free(own);
     }
-    if ((rc = put_pair(res, j, "max_reachable", rlo, rhi, err)) ||
-        (rc = put_text(res, j, "max_reachable_argmin", alo, err)) ||
-        (rc = put_text(res, j, "max_reachable_argmax", ahi, err)) ||
-        (rc = put(res, j, "interval_evaluations", "-", (double)nev, err)))
-        return rc;
-    return GQ_OK;
+    for (int j = 0; j < ns && !rc; j++) {
+        if ((rc = put_pair(res, j, "max_reachable_free", z->flo[j], z->fhi[j], err)) ||
+            (rc = put_text(res, j, "max_reachable_free_argmin", z->falo[j], err)) ||
+            (rc = put_text(res, j, "max_reachable_free_argmax", z->fahi[j], err)) ||
+            (rc = put(res, j, "interval_evaluations", "-", (double)z->nev[j], err)))
+            break;
+        if (t < 0) {   /* no calibration: the model class as stated */
+            if ((rc = put_pair(res, j, "max_reachable", z->flo[j], z->fhi[j], err)) ||
+                (rc = put_text(res, j, "max_reachable_argmin", z->falo[j], err)) ||
+                (rc = put_text(res, j, "max_reachable_argmax", z->fahi[j], err)))
+                break;
+            continue;
+        }
+        if ((rc = put(res, j, "bound_boxes", "-", (double)z->nbox[j], err))) break;
+        if (j == t || !(z->clo[j] <= z->chi[j])) continue;
+        if ((rc = put_pair(res, j, "max_reachable", z->clo[j], z->chi[j], err)) ||
+            (rc = put_pair(res, j, "max_reachable_outer", z->olo[j], z->ohi[j], err)) ||
+            (rc = put_text(res, j, "max_reachable_argmin", z->calo[j], err)) ||
+            (rc = put_text(res, j, "max_reachable_argmax", z->cahi[j], err)))
+            break;
+    }
+    if (!rc && t >= 0) {
+        char cond[700];
+        snprintf(cond, sizeof cond, "admissible inputs reproduce the calibration target %s: stage %d's "
+                 "coefficient at the case's inputs, %.6g (the input torque was fitted to the target), "
+                 "+- %g (torque_target_precision), i.e. an excess over 1 in [%.6g, %.6g]; every other "
+                 "stage's reachable set is conditioned on it", cfg->torque_target, t + 1, 1.0 + z->e_c,
+                 cfg->torque_target_precision, z->e_lo, z->e_hi);
+        rc = gq_results_put_text(res, "loadshare_static.reachable_condition", cond, err);
+        if (!rc) rc = gq_results_put_text(res, "loadshare_static.admissible_readings", z->adm, err);
+        if (!rc && z->tin[0] <= z->tin[1])
+            rc = gq_results_put_vector(res, "loadshare_static.torque_admissible_Nm", "N m", 2, z->tin, err);
+        if (!rc && z->tout[0] <= z->tout[1])
+            rc = gq_results_put_vector(res, "loadshare_static.torque_admissible_outer_Nm", "N m", 2, z->tout,
+                                       err);
+    }
+    free(iv);
+    free(z);
+    return rc;
 }
 
 static int st_run(const gq_case *c, const gq_model *m, const void *cfgv, gq_results *res,
@@ -1065,10 +1704,10 @@ static int st_run(const gq_case *c, const gq_model *m, const void *cfgv, gq_resu
             (rc = put(res, j, "max_floating_sun", "-", fst.omega_max, err)) ||
             /* a negative load: the linear model predicts loss of contact it does not represent */
             (rc = put(res, j, "contact_loss", "-", st.omega_min < 0, err)) ||
-            (rc = put(res, j, "hunting_known", "-", gq_errors_hunting_revs(&cfg->errors, &k, j) > 0, err)) ||
-            (rc = st_intervals(c, m, s, &k, cfg, j, res, err)))
+            (rc = put(res, j, "hunting_known", "-", gq_errors_hunting_revs(&cfg->errors, &k, j) > 0, err)))
             break;
     }
+    if (!rc) rc = st_intervals(c, m, s, &k, cfg, res, err);
     gq_ls_static_free(s);
     gq_ls_static_free(fs);
     return rc;

@@ -101,7 +101,13 @@ static const char *const K_LOADSHARE_STATIC[] = {
     /* phase intervals and reachable sets of the coefficients (families) */
     "s[0-9]_*_phase_interval", "s[0-9]_*_phase_interval_argmin", "s[0-9]_*_phase_interval_argmax",
     "s[0-9]_*_reachable", "s[0-9]_*_reachable_argmin", "s[0-9]_*_reachable_argmax",
-    "s[0-9]_interval_evaluations", "torque_calibration", "u_num.s[0-9]_max", NULL
+    "s[0-9]_interval_evaluations", "torque_calibration", "u_num.s[0-9]_max",
+    /* the model class as stated (every torque), and the rigorous bounds */
+    "s[0-9]_*_reachable_free", "s[0-9]_*_reachable_free_argmin", "s[0-9]_*_reachable_free_argmax",
+    "s[0-9]_*_phase_interval_outer", "s[0-9]_bound_converged",
+    /* conditioned on the one load calibration (torque_target) */
+    "?s[0-9]_*_reachable_outer", "?s[0-9]_bound_boxes", "?reachable_condition", "?admissible_readings",
+    "?torque_admissible_Nm", "?torque_admissible_outer_Nm", NULL
 };
 static const char *const K_LOADSHARE_DYNAMIC[] = {
     "model_choice", "not_applicable", "rhs_evaluations", "s[0-9]_cycles", "s[0-9]_max",
@@ -117,15 +123,37 @@ static const char *const K_MONTECARLO[] = {
 };
 
 /* [loadshare] torque_target names the expected.ini entry the input torque was
-** fitted to (the report says so): it must exist. */
+** fitted to (the report says so): it must exist; torque_target_stage must be
+** the stage of its quantity (loadshare_static.sJ_max), and
+** torque_target_precision must leave the target an excess over 1 (the
+** reachable sets are conditioned on target +- precision). */
 static int ls_static_validate(const gq_ini *ini, const void *cfgv, const gq_expected *x, gq_error *err)
 {
     const gq_ls_static_cfg *cfg = cfgv;
     if (!cfg || !cfg->torque_target[0] || !x) return GQ_OK;
-    for (int i = 0; i < x->n; i++)
-        if (strcmp(x->e[i].id, cfg->torque_target) == 0) return GQ_OK;
+    const char *path = ini && ini->path ? ini->path : "model.ini";
+    for (int i = 0; i < x->n; i++) {
+        const gq_expected_entry *t = &x->e[i];
+        if (strcmp(t->id, cfg->torque_target) != 0) continue;
+        char want[GQ_KEY_LEN];
+        snprintf(want, sizeof want, "loadshare_static.s%d_max", cfg->torque_target_stage);
+        if (cfg->torque_target_stage > 0 && strcmp(t->quantity, want) != 0) {
+            const gq_ini_entry *e = gq_ini_find(ini, "loadshare", "torque_target_stage");
+            return gq_error_set(err, GQ_EINPUT, path, e ? e->line : 0, "loadshare.torque_target_stage",
+                                "stage %d, but the target %s is %s (expected %s)", cfg->torque_target_stage,
+                                t->id, t->quantity, want);
+        }
+        if (cfg->torque_target_precision > 0 && t->nval > 0 &&
+            !(t->values[0] - 1 > cfg->torque_target_precision)) {
+            const gq_ini_entry *e = gq_ini_find(ini, "loadshare", "torque_target_precision");
+            return gq_error_set(err, GQ_EINPUT, path, e ? e->line : 0, "loadshare.torque_target_precision",
+                                "%g is not below the target's excess over 1 (%s = %g): no band of "
+                                "torques reproduces it", cfg->torque_target_precision, t->id, t->values[0]);
+        }
+        return GQ_OK;
+    }
     const gq_ini_entry *e = gq_ini_find(ini, "loadshare", "torque_target");
-    return gq_error_set(err, GQ_EINPUT, ini && ini->path ? ini->path : "model.ini", e ? e->line : 0,
+    return gq_error_set(err, GQ_EINPUT, path, e ? e->line : 0,
                         "loadshare.torque_target", "'%s' is not an entry of %s", cfg->torque_target,
                         x->path[0] ? x->path : "expected.ini");
 }

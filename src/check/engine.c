@@ -449,6 +449,19 @@ static void reachable(gq_check *c, const gq_results *res)
     }
     if (c->note[0]) note_add(c, "; ");
     note_add(c, buf);
+    /* a model class conditioned on a calibration (the analysis' reachable_condition):
+    ** admissible means reproducing its target, and the note says so */
+    char ckey[GQ_KEY_LEN + 32];
+    const char *dot = strchr(c->quantity, '.');
+    if (dot && (size_t)(dot - c->quantity) < sizeof ckey - 24) {
+        snprintf(ckey, sizeof ckey, "%.*s.reachable_condition", (int)(dot - c->quantity), c->quantity);
+        const gq_value *cv = gq_results_get(res, ckey);
+        if (cv && cv->text) {
+            snprintf(buf, sizeof buf, "; admissible: the inputs that reproduce the calibration target (%s)",
+                     ckey);
+            note_add(c, buf);
+        }
+    }
     /* inside the model class but outside the phase interval at the case's
     ** other inputs (e.g. a calibrated torque): no phase alone reaches it */
     snprintf(key, sizeof key, "%s_phase_interval", c->quantity);
