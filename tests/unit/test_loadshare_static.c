@@ -6,7 +6,10 @@
 ** identical planet phases cancel, the exact 1/T scaling of the excess, the
 ** phase interval (its max is attained and exceeds every sampled phase set,
 ** its min is attained and never above the case's value) and the reachable
-** set of the analysis; and an independent static model written here (one
+** set of the analysis; the rigorous phase bounds (against a dense phase grid
+** and a carrier eccentricity's closed form), the reachable set conditioned
+** on the one load calibration (every admissible input inside its outer set)
+** and its configuration errors; and an independent static model written here (one
 ** stage, fixed-frame Cartesian coordinates, eccentricities as centre offsets
 ** that only the meshes see, rigid bearings as constraints) agreeing with the
 ** analysis within 1 % of the excess on a small case and on the flagship's
@@ -710,6 +713,292 @@ START_TEST(test_independent_flagship)
 }
 END_TEST
 
+/* ------------------------------------------- the rigorous phase bounds */
+
+/* One stage of the fixture (isotropic supports: three-fold symmetric). */
+static void sym_stage(gq_case *c)
+{
+    one_stage(c);
+    gqt_stage_18_27_72(&c->stage[0]);
+}
+
+/* The exact upper end and the certified lower end against a dense grid of
+** two phases (sun and ring, positions coarse so the grid is cheap): hi is
+** the grid's maximum (attained), lo_outer lies below the grid's minimum and
+** within the stop (2 % of the excess) plus the grid's own resolution of it. */
+START_TEST(test_phase_bound_grid)
+{
+    gq_case c;
+    one_stage(&c);
+    gq_model *m = build(&c);
+    for (int rd = 0; rd < 2; rd++) {
+        gq_ls_static_cfg cfg;
+        cfg_init(&cfg, rd);
+        cfg.positions_per_rev = 36;
+        cfg.interval_positions_per_rev = 36;
+        cfg.errors.stage[0].sun.e_m = 10e-6;
+        cfg.errors.stage[0].ring.e_m = 8e-6;
+        cfg.errors.stage[0].pin_t_m[1] = 3e-6;   /* a part without a free phase */
+        run r;
+        run_static(&c, m, &cfg, &r);
+        gq_error err;
+        gq_error_clear(&err);
+        gq_ls_interval iv;
+        ck_assert_int_eq(gq_ls_static_phase_interval(&c, m, r.s, &r.k, &cfg, 0, &iv, &err), GQ_OK);
+        ck_assert_int_eq(iv.nsrc, 2);
+        double lo_search = iv.lo;
+        ck_assert_int_eq(gq_ls_static_phase_bound(&c, m, r.s, &r.k, &cfg, 0, &iv, &err), GQ_OK);
+        ck_assert_double_le(iv.lo, lo_search);          /* the search only lowers it */
+        ck_assert_double_le(iv.lo_outer, iv.lo);
+        int ng = 180;
+        double gmin = INFINITY, gmax = -INFINITY;
+        for (int a = 0; a < ng; a++)
+            for (int b = 0; b < ng; b++) {
+                double ph[2] = {2 * GQ_PI * a / ng, 2 * GQ_PI * b / ng};
+                double f = gq_ls_static_max_at(&c, m, r.s, &r.k, &cfg, 0, ph, 36);
+                if (f < gmin) gmin = f;
+                if (f > gmax) gmax = f;
+            }
+        double ex = iv.hi - 1, step = 2 * GQ_PI / ng;
+        /* max over phases: exact, and no grid point above it */
+        ck_assert_double_le(gmax, iv.hi + 1e-12);
+        ck_assert_double_ge(gmax, iv.hi - ex * step);
+        /* the search's minimum is a value some phases reach: not below the bound */
+        ck_assert_msg(iv.lo_outer <= gmin + 1e-12, "reading %d: bound %.10g above the grid minimum %.10g",
+                      rd, iv.lo_outer, gmin);
+        /* the grid's minimum is within ex * step / 2 of the true one */
+        ck_assert_msg(iv.lo_outer >= gmin - 0.02 * (iv.lo - 1) - ex * step / 2 - 1e-12,
+                      "reading %d: bound %.10g, grid minimum %.10g", rd, iv.lo_outer, gmin);
+        ck_assert_int_eq(iv.bound_converged, 1);
+        run_free(&r);
+    }
+    gq_model_free(m);
+}
+END_TEST
+
+/* One carrier eccentricity on a symmetric stage: fixed in the carrier frame,
+** it loads planet i by |A| cos(phi - psi_i), psi_i 120 deg apart, so the
+** maximum over planets is least when phi sits between two planets: exactly
+** 1 + (hi - 1) cos 60 deg = 1 + (hi - 1) / 2, for every position. */
+START_TEST(test_phase_bound_analytic)
+{
+    gq_case c;
+    sym_stage(&c);
+    gq_model *m = build(&c);
+    for (int rd = 0; rd < 2; rd++) {
+        gq_ls_static_cfg cfg;
+        cfg_init(&cfg, rd);
+        cfg.errors.stage[0].carrier.e_m = 10e-6;
+        run r;
+        run_static(&c, m, &cfg, &r);
+        gq_error err;
+        gq_error_clear(&err);
+        gq_ls_interval iv;
+        ck_assert_int_eq(gq_ls_static_phase_interval(&c, m, r.s, &r.k, &cfg, 0, &iv, &err), GQ_OK);
+        ck_assert_int_eq(gq_ls_static_phase_bound(&c, m, r.s, &r.k, &cfg, 0, &iv, &err), GQ_OK);
+        double ex = iv.hi - 1, want = 1 + ex / 2;
+        ck_assert_double_gt(ex, 1e-3);
+        ck_assert_msg(fabs(iv.lo - want) <= 1e-6 * ex, "reading %d: lo %.10g, analytic %.10g", rd, iv.lo, want);
+        ck_assert_msg(iv.lo_outer <= want + 1e-12 && iv.lo_outer >= want - 0.02 * (want - 1) - 1e-12,
+                      "reading %d: bound %.10g, analytic %.10g", rd, iv.lo_outer, want);
+        run_free(&r);
+    }
+    gq_model_free(m);
+}
+END_TEST
+
+/* Two stages of the fixture in series (the second's sun on the first's carrier). */
+static void two_stages(gq_case *c)
+{
+    sym_stage(c);
+    c->n_stages = 2;
+    c->stage[1] = c->stage[0];
+    c->k_couple_Nm_per_rad[0] = 1e6;
+}
+
+static gq_ini *two_stage_ini(const char *target_stage, const char *precision)
+{
+    gq_error err;
+    gq_error_clear(&err);
+    gq_ini *ini = gq_ini_alloc("case/model.ini");
+    gq_ini_add(ini, "errors.1", "e_s_um", "10", 2, &err);
+    gq_ini_add(ini, "errors.1", "e_r_um", "8", 3, &err);
+    gq_ini_add(ini, "errors.1", "e_p_um", "6", 4, &err);
+    gq_ini_add(ini, "errors.1", "phase_p_deg", "0, 90, 200", 5, &err);
+    gq_ini_add(ini, "errors.2", "e_s_um", "10", 6, &err);
+    gq_ini_add(ini, "errors.2", "e_r_um", "10", 7, &err);
+    gq_ini_add(ini, "loadshare", "static_supports", "rigid", 8, &err);
+    gq_ini_add(ini, "loadshare", "reachable_supports", "rigid, floating", 9, &err);
+    gq_ini_add(ini, "loadshare", "torque_range_Nm", "10, 200", 10, &err);
+    gq_ini_add(ini, "loadshare", "positions_per_rev", "90", 11, &err);
+    gq_ini_add(ini, "loadshare", "torque_target", "cal_s1", 12, &err);
+    if (target_stage) gq_ini_add(ini, "loadshare", "torque_target_stage", target_stage, 13, &err);
+    if (precision) gq_ini_add(ini, "loadshare", "torque_target_precision", precision, 14, &err);
+    return ini;
+}
+
+static double vec(const gq_results *res, const char *key, int i)
+{
+    const gq_value *v = gq_results_get(res, key);
+    ck_assert_msg(v && v->data && v->nrow * v->ncol == 2, "%s missing", key);
+    return v->data[i];
+}
+
+/* The reachable set conditioned on the calibration: every admissible input
+** (random phases, a torque that keeps stage I's coefficient in the target
+** band) lands inside the rigorous outer set; the reached set lies inside
+** the outer and the free sets and holds the case's own value; the torque
+** interval is the formula's; a reading that cannot reproduce the target
+** (floating: exactly 1) is said to be inadmissible. */
+START_TEST(test_conditioned_reachable)
+{
+    gq_case c;
+    two_stages(&c);
+    gq_model *m = build(&c);
+    gq_error err;
+    gq_error_clear(&err);
+    gq_ini *ini = two_stage_ini("1", "0.001");
+    gq_ls_static_cfg cfg;
+    int rc = gq_ls_static_cfg_parse(ini, &c, &cfg, &err);
+    ck_assert_msg(rc == GQ_OK, "parse: %s", err.msg);
+    ck_assert_int_eq(gq_ini_check_unused(ini, &err), GQ_OK);
+    gq_results *res = gq_results_alloc();
+    rc = gq_analysis_loadshare_static.run(&c, m, &cfg, res, &err);
+    ck_assert_msg(rc == GQ_OK, "run: %s", err.msg);
+    double s1 = gq_results_scalar(res, "loadshare_static.s1_max", NAN);
+    double s2 = gq_results_scalar(res, "loadshare_static.s2_max", NAN);
+    double e_lo = s1 - 1 - 0.001, e_hi = s1 - 1 + 0.001, t0 = c.input_torque_Nm;
+    ck_assert_double_gt(e_lo, 0);
+    /* no conditioned set for the target's own stage; both for the other */
+    ck_assert_ptr_null(gq_results_get(res, "loadshare_static.s1_max_reachable"));
+    ck_assert_ptr_nonnull(gq_results_get(res, "loadshare_static.s1_max_reachable_free"));
+    double lo = vec(res, "loadshare_static.s2_max_reachable", 0), hi = vec(res, "loadshare_static.s2_max_reachable", 1);
+    double olo = vec(res, "loadshare_static.s2_max_reachable_outer", 0);
+    double ohi = vec(res, "loadshare_static.s2_max_reachable_outer", 1);
+    double flo = vec(res, "loadshare_static.s2_max_reachable_free", 0);
+    double fhi = vec(res, "loadshare_static.s2_max_reachable_free", 1);
+    ck_assert_double_le(olo, lo);
+    ck_assert_double_le(hi, ohi);
+    ck_assert_double_le(flo, lo);
+    ck_assert_double_le(hi, fhi);
+    ck_assert_double_le(lo, s2 + 1e-12);
+    ck_assert_double_le(s2, hi + 1e-12);
+    ck_assert_double_lt(hi - lo, fhi - flo);   /* conditioning narrows the free set */
+    /* the torques: the formula, from the published phase interval of stage I */
+    double p1lo = vec(res, "loadshare_static.s1_max_phase_interval", 0);
+    double p1hi = vec(res, "loadshare_static.s1_max_phase_interval", 1);
+    double o1lo = vec(res, "loadshare_static.s1_max_phase_interval_outer", 0);
+    ck_assert_double_le(o1lo, p1lo);
+    double ta = fmax(10, t0 * (p1lo - 1) / e_hi), tb = fmin(200, t0 * (p1hi - 1) / e_lo);
+    ck_assert_double_eq_tol(vec(res, "loadshare_static.torque_admissible_Nm", 0), ta, 1e-9 * ta);
+    ck_assert_double_eq_tol(vec(res, "loadshare_static.torque_admissible_Nm", 1), tb, 1e-9 * tb);
+    ck_assert_double_le(vec(res, "loadshare_static.torque_admissible_outer_Nm", 0), ta);
+    /* every admissible input inside the outer set */
+    run r;
+    cfg.supports.reading = GQ_LS_SUPPORTS_RIGID;
+    run_static(&c, m, &cfg, &r);
+    gq_err_source src[GQ_ERR_MAX_SOURCES];
+    int nsrc = gq_errors_sources(&cfg.errors, src), hit = 0;
+    unsigned long long seed = 11;
+    for (int q = 0; q < 150; q++) {
+        double ph[GQ_ERR_MAX_SOURCES];
+        for (int a = 0; a < nsrc; a++) ph[a] = 2 * GQ_PI * urand(&seed);
+        double f1 = gq_ls_static_max_at(&c, m, r.s, &r.k, &cfg, 0, ph, 90);
+        double f2 = gq_ls_static_max_at(&c, m, r.s, &r.k, &cfg, 1, ph, 90);
+        double e = e_lo + (e_hi - e_lo) * urand(&seed), t = t0 * (f1 - 1) / e;
+        if (t < 10 || t > 200) continue;
+        double v = 1 + (f2 - 1) * t0 / t;
+        hit++;
+        ck_assert_msg(v >= olo - 1e-12 && v <= ohi + 1e-12, "admissible input %d: %.10g outside "
+                      "[%.10g, %.10g]", q, v, olo, ohi);
+    }
+    ck_assert_int_gt(hit, 20);
+    run_free(&r);
+    const gq_value *ad = gq_results_get(res, "loadshare_static.admissible_readings");
+    ck_assert_ptr_nonnull(ad);
+    ck_assert_ptr_nonnull(strstr(ad->text, "rigid: admissible"));
+    ck_assert_ptr_nonnull(strstr(ad->text, "floating (s1_sun, s2_sun): not admissible"));
+    ck_assert_ptr_nonnull(gq_results_get(res, "loadshare_static.reachable_condition"));
+    gq_results_free(res);
+    gq_ini_free(ini);
+    gq_model_free(m);
+}
+END_TEST
+
+/* The calibration's keys: each missing or misplaced one is an input error at
+** its file, line and key; and checked against the target entry of
+** expected.ini before any analysis runs. */
+START_TEST(test_condition_config_errors)
+{
+    gq_case c;
+    two_stages(&c);
+    gq_error err;
+    gq_ls_static_cfg cfg;
+    struct { const char *stage, *prec, *key; int line; } bad[] = {
+        {NULL, "0.001", "loadshare.torque_target_stage", 12},
+        {"1", NULL, "loadshare.torque_target_precision", 12},
+        {"3", "0.001", "loadshare.torque_target_stage", 13},
+        {"1", "-0.001", "loadshare.torque_target_precision", 14},
+    };
+    for (size_t q = 0; q < sizeof bad / sizeof bad[0]; q++) {
+        gq_ini *ini = two_stage_ini(bad[q].stage, bad[q].prec);
+        gq_error_clear(&err);
+        ck_assert_int_eq(gq_ls_static_cfg_parse(ini, &c, &cfg, &err), GQ_EINPUT);
+        ck_assert_str_eq(err.key, bad[q].key);
+        ck_assert_int_eq(err.line, bad[q].line);
+        ck_assert_str_eq(err.file, "case/model.ini");
+        gq_ini_free(ini);
+    }
+    /* the keys without a target */
+    gq_ini *ini = gq_ini_alloc("case/model.ini");
+    gq_ini_add(ini, "loadshare", "torque_target_precision", "0.001", 5, &err);
+    gq_error_clear(&err);
+    ck_assert_int_eq(gq_ls_static_cfg_parse(ini, &c, &cfg, &err), GQ_EINPUT);
+    ck_assert_str_eq(err.key, "loadshare.torque_target_precision");
+    ck_assert_int_eq(err.line, 5);
+    gq_ini_free(ini);
+    ini = gq_ini_alloc("case/model.ini");
+    gq_ini_add(ini, "loadshare", "interval_bound_rel", "1.5", 6, &err);
+    gq_error_clear(&err);
+    ck_assert_int_eq(gq_ls_static_cfg_parse(ini, &c, &cfg, &err), GQ_EINPUT);
+    ck_assert_str_eq(err.key, "loadshare.interval_bound_rel");
+    gq_ini_free(ini);
+
+    /* against expected.ini: the stage of the target's quantity, a precision below its excess */
+    const char *stage[3] = {"2", "1", "1"}, *prec[3] = {"0.001", "0.05", "0.001"};
+    const char *key[3] = {"loadshare.torque_target_stage", "loadshare.torque_target_precision", NULL};
+    const gq_analysis *an = gq_analysis_find("loadshare_static");
+    for (int q = 0; q < 3; q++) {
+        gq_ini *mi = two_stage_ini(stage[q], prec[q]);
+        gq_error_clear(&err);
+        ck_assert_int_eq(gq_ls_static_cfg_parse(mi, &c, &cfg, &err), GQ_OK);
+        gq_ini *xi = gq_ini_alloc("case/expected.ini");
+        gq_ini_add(xi, "cal_s1", "kind", "scalar", 1, &err);
+        gq_ini_add(xi, "cal_s1", "quantity", "loadshare_static.s1_max", 2, &err);
+        gq_ini_add(xi, "cal_s1", "value", "1.03", 3, &err);
+        gq_ini_add(xi, "cal_s1", "rel_tol", "0.2", 4, &err);
+        gq_ini_add(xi, "cal_s1", "role", "calibration", 5, &err);
+        gq_ini_add(xi, "cal_s1", "source", "test", 6, &err);
+        gq_expected *x = NULL;
+        int rc = gq_expected_parse(xi, &x, &err);
+        ck_assert_msg(rc == GQ_OK, "%s", err.msg);
+        gq_error_clear(&err);
+        rc = gq_analysis_validate(an, mi, &cfg, x, &err);
+        if (key[q]) {
+            ck_assert_int_eq(rc, GQ_EINPUT);
+            ck_assert_str_eq(err.key, key[q]);
+            int line = strstr(key[q], "stage") ? 13 : 14;
+            ck_assert_int_eq(err.line, line);
+        } else {
+            ck_assert_msg(rc == GQ_OK, "%s", err.msg);
+        }
+        gq_expected_free(x);
+        gq_ini_free(xi);
+        gq_ini_free(mi);
+    }
+}
+END_TEST
+
 Suite *suite_loadshare_static(void)
 {
     Suite *s = suite_create("loadshare_static");
@@ -727,6 +1016,10 @@ Suite *suite_loadshare_static(void)
     tcase_add_test(tc, test_single_error_interval);
     tcase_add_test(tc, test_analysis_reachable);
     tcase_add_test(tc, test_torque_fit);
+    tcase_add_test(tc, test_phase_bound_grid);
+    tcase_add_test(tc, test_phase_bound_analytic);
+    tcase_add_test(tc, test_conditioned_reachable);
+    tcase_add_test(tc, test_condition_config_errors);
     suite_add_tcase(s, tc);
     tc = tcase_create("independent");
     tcase_set_timeout(tc, 60);
