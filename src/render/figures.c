@@ -829,8 +829,14 @@ static int fig_shares(figctx *x, const char *key, const char *id, const char *wh
 /* ------------------------------------------------------------ reachable sets */
 
 /* The reachable intervals of the load-sharing coefficients (static and
-** dynamic, stage by stage: the checks on loadshare_*.sJ_max that carry a
-** reachable set), with this model's value and the reference marked. */
+** dynamic, stage by stage: the checks on loadshare_*.sJ_max), with this
+** model's value and the reference marked. Per coefficient, left to right:
+** the model class as stated (Q_reachable_free: every torque of the range,
+** static only), the values admissible inputs reach (the check's reachable
+** set; static: conditioned on the one load calibration), the rigorous outer
+** bound of the admissible inputs (Q_reachable_outer), the paper's value. */
+static int interval_hull(const gq_value *v, double *lo, double *hi);
+
 static int fig_reachable(figctx *x)
 {
     if (!x->k) return 0;
@@ -838,54 +844,97 @@ static int fig_reachable(figctx *x)
                                       "loadshare_dynamic.s1_max", "loadshare_dynamic.s2_max"};
     static const char *const names[4] = {"static I", "static II", "dynamic I", "dynamic II"};
     double xs[4], lo[4], hi[4], cv[4], ref[4], xr[4], xo[4], co[4];
-    int n = 0, nr = 0, no = 0;
-    char cap[900] = "", part[200];
+    double xf[4], flo[4], fhi[4], fc[4], xu[4], ulo[4], uhi[4], uc[4];
+    int n = 0, nr = 0, no = 0, nf = 0, nu = 0;
+    char cap[1400] = "", part[300], key[128];
     for (int q = 0; q < 4; q++) {
         const gq_check *c = NULL;
         for (int i = 0; i < x->k->n; i++)
             if (strcmp(x->k->c[i].quantity, qs[q]) == 0) c = &x->k->c[i];
         if (!c) continue;
+        double fl = NAN, fh = NAN, ol = NAN, oh = NAN;
+        gq_sfmt(key, sizeof key, "%s_reachable_free", qs[q]);
+        int has_free = interval_hull(gq_results_get(x->r, key), &fl, &fh);
+        gq_sfmt(key, sizeof key, "%s_reachable_outer", qs[q]);
+        int has_outer = interval_hull(gq_results_get(x->r, key), &ol, &oh);
+        if (has_free) { xf[nf] = q + 1 - 0.24; flo[nf] = fl; fhi[nf] = fh; fc[nf] = 0.5 * (fl + fh); nf++; }
+        if (has_outer) { xu[nu] = q + 1 + 0.08; ulo[nu] = ol; uhi[nu] = oh; uc[nu] = 0.5 * (ol + oh); nu++; }
         if (c->has_reachable && gq_isfinite(c->computed)) {
-            xs[n] = q + 1; lo[n] = c->reachable[0]; hi[n] = c->reachable[1]; cv[n] = c->computed;
+            xs[n] = q + 1 - 0.08; lo[n] = c->reachable[0]; hi[n] = c->reachable[1]; cv[n] = c->computed;
             n++;
         } else if (gq_isfinite(c->computed)) {
-            xo[no] = q + 1; co[no] = c->computed; no++;
+            xo[no] = q + 1 - 0.08; co[no] = c->computed; no++;
         }
-        if (gq_isfinite(c->reference)) { xr[nr] = q + 1; ref[nr] = c->reference; nr++; }
+        if (gq_isfinite(c->reference)) { xr[nr] = q + 1 + 0.24; ref[nr] = c->reference; nr++; }
         size_t l = strlen(cap);
+        part[0] = 0;
+        if (has_free) gq_sfmt(part + strlen(part), sizeof part - strlen(part),
+                              "model class as stated %.5g..%.5g, ", fl, fh);
         if (c->has_reachable)
-            gq_sfmt(part, sizeof part, "%s%d = %s: reachable %.5g..%.5g, this model %.5g, paper %.5g",
-                    l ? "; " : "", q + 1, names[q], c->reachable[0], c->reachable[1], c->computed,
-                    c->reference);
-        else
-            gq_sfmt(part, sizeof part, "%s%d = %s: no reachable set published, this model %.5g, "
-                    "paper %.5g", l ? "; " : "", q + 1, names[q], c->computed, c->reference);
-        gq_sfmt(cap + l, sizeof cap - l, "%s", part);
+            gq_sfmt(part + strlen(part), sizeof part - strlen(part), "reached by admissible inputs %.5g..%.5g, ",
+                    c->reachable[0], c->reachable[1]);
+        else if (c->role == GQ_ROLE_CALIBRATION)
+            gq_sfmt(part + strlen(part), sizeof part - strlen(part), "the calibration target (admissible "
+                    "inputs reproduce it), ");
+        if (has_outer) gq_sfmt(part + strlen(part), sizeof part - strlen(part),
+                               "rigorous outer bound %.5g..%.5g, ", ol, oh);
+        gq_sfmt(cap + l, sizeof cap - l, "%s%d = %s: %sthis model %.5g, paper %.5g", l ? "; " : "", q + 1,
+                names[q], part, c->computed, c->reference);
     }
-    if (n == 0) return 0;
-    gq_plot *p = gq_plot_alloc(1, 1, FIG_W_IN, 3.2);
+    if (n == 0 && nf == 0) return 0;
+    /* a second panel: static II alone, on the scale of its excess (the paper's
+    ** point against the outer bound's lower end) */
+    int zoom = 0;
+    double zy = 1.0;
+    for (int i = 0; i < n; i++) if (xs[i] > 1.5 && xs[i] < 2.5) { zoom = 1; zy = fmax(zy, cv[i]); }
+    for (int i = 0; i < nr; i++) if (xr[i] > 1.5 && xr[i] < 2.5) zy = fmax(zy, ref[i]);
+    gq_plot *p = gq_plot_alloc(zoom ? 2 : 1, 1, FIG_W_IN, zoom ? 5.6 : 3.4);
     if (!p) return gq_error_set(x->err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
     gq_plot_labels(p, NULL, "coefficient: 1 static I, 2 static II, 3 dynamic I, 4 dynamic II",
                    "load sharing coefficient [-]");
     gq_plot_integer_xticks(p, 1);
     gq_plot_xlim(p, 0.5, 4.5);
+    gq_plot_style sf = gq_plot_style_marker(7, GQ_MARK_NONE, 0);
     gq_plot_style sb = gq_plot_style_marker(0, GQ_MARK_CIRCLE, 1);
     gq_plot_style so = gq_plot_style_marker(0, GQ_MARK_CIRCLE, 0);
+    gq_plot_style su = gq_plot_style_marker(2, GQ_MARK_NONE, 0);
     gq_plot_style sr = gq_plot_style_marker(1, GQ_MARK_DIAMOND, 1);
     sr.marker_size_pt = 7;
-    int rc = gq_plot_errorbars(p, n, xs, cv, lo, hi, "reachable set; marker: this model", &sb);
-    if (!rc && no) rc = gq_plot_line(p, no, xo, co, "this model (no reachable set)", &so);
+    int rc = 0;
+    if (nf) rc = gq_plot_errorbars(p, nf, xf, fc, flo, fhi, "model class as stated (every torque)", &sf);
+    if (!rc && n)
+        rc = gq_plot_errorbars(p, n, xs, cv, lo, hi, "reached by admissible inputs; marker: this model", &sb);
+    if (!rc && no) rc = gq_plot_line(p, no, xo, co, "this model", &so);
+    if (!rc && nu) rc = gq_plot_errorbars(p, nu, xu, uc, ulo, uhi, "rigorous outer bound", &su);
     if (!rc && nr) rc = gq_plot_line(p, nr, xr, ref, "paper", &sr);
     if (!rc) rc = gq_plot_hline(p, 1.0, "equal sharing", NULL);
     gq_plot_legend(p, GQ_LEGEND_AUTO);
+    if (!rc && zoom) {   /* the same series, static II's range only */
+        rc = gq_plot_select(p, 1);
+        gq_plot_labels(p, "static II on the scale of its excess", "coefficient 2, static II",
+                       "load sharing coefficient [-]");
+        gq_plot_xlim(p, 1.6, 2.4);
+        gq_plot_ylim(p, 1.0, 1.0 + 1.15 * (zy - 1.0));
+        gq_plot_integer_xticks(p, 1);
+        if (!rc && nf) rc = gq_plot_errorbars(p, nf, xf, fc, flo, fhi, NULL, &sf);
+        if (!rc && n) rc = gq_plot_errorbars(p, n, xs, cv, lo, hi, NULL, &sb);
+        if (!rc && nu) rc = gq_plot_errorbars(p, nu, xu, uc, ulo, uhi, NULL, &su);
+        if (!rc && nr) rc = gq_plot_line(p, nr, xr, ref, NULL, &sr);
+        for (int i = 0; i < nu && !rc; i++)
+            if (xu[i] > 1.5 && xu[i] < 2.5) rc = gq_plot_hline(p, ulo[i], "outer bound's lower end", NULL);
+        gq_plot_legend(p, GQ_LEGEND_AUTO);
+    }
     if (rc) { gq_plot_free(p); return gq_error_set(x->err, rc, NULL, 0, NULL, "reachable figure"); }
-    char full[1500];
-    gq_sfmt(full, sizeof full, "Reachable sets of the load-sharing coefficients over the model "
-            "class (every phase of every eccentricity, the support readings and the torque range "
-            "of model.ini [loadshare]; the dynamic ones where the dynamic analysis publishes "
-            "them), with this model's value at the case's inputs and the paper's value. A paper "
-            "value outside its bar is reached by no admissible input. %s.", cap);
-    rc = save_plot(x, p, "loadshare_reachable", "loadshare_static", full, FIG_W_IN, 3.2);
+    char full[2000];
+    gq_sfmt(full, sizeof full, "Reachable sets of the load-sharing coefficients. Per coefficient, left to "
+            "right: the model class as stated in model.ini [loadshare] (every phase of every eccentricity, "
+            "the support readings, every torque of the range; static only), the values admissible inputs "
+            "reach (static: only inputs that reproduce the one load calibration's target are admissible, "
+            "loadshare_static.reachable_condition; the dynamic ones where the dynamic analysis publishes "
+            "them), the rigorous outer bound of every admissible input, and the paper's value. A paper value "
+            "outside the outer bar is reached by no admissible input. Lower panel: static II alone, on the scale of "
+            "its excess. %s.", cap);
+    rc = save_plot(x, p, "loadshare_reachable", "loadshare_static", full, FIG_W_IN, zoom ? 5.6 : 3.4);
     return rc;
 }
 
