@@ -932,6 +932,23 @@ static double dual_mix(const ls_dual *d, int na, double Fm, const double complex
     return v;
 }
 
+/* The terms of the parent's list pc (values at the box's centre in
+** f->work) that can hold the maximum somewhere in box b: a term whose value
+** plus its largest rise over the box (dsum of its planet) stays below the
+** box's bound never does. 0 on ENOMEM. */
+static int keep_terms(const ls_fast *f, ls_box *b, const int *pc, int pn, const double *dsum)
+{
+    int nc = 0, i = 0, npos = (int)f->npos;
+    b->cand = malloc((size_t)(pn > 0 ? pn : 1) * sizeof *b->cand);
+    if (!b->cand) return 0;
+    for (int q = 0; q < pn; q++) {
+        while (pc[q] >= (i + 1) * npos) i++;
+        if (f->work[q] + dsum[i] >= b->lb) b->cand[nc++] = pc[q];
+    }
+    b->ncand = nc;
+    return 1;
+}
+
 static double ls_box_eval(const ls_fast *f, ls_box *b, double parent_lb, double skip_above, const int *pc,
                           int pn)
 {
@@ -982,19 +999,10 @@ static double ls_box_eval(const ls_fast *f, ls_box *b, double parent_lb, double 
             topv[at] = w[q]; topi[at] = i; topp[at] = p;
         }
     }
-    int nc = 0;
-    b->cand = malloc((size_t)(pn > 0 ? pn : 1) * sizeof *b->cand);
-    if (!b->cand) return NAN;
-    i = 0;
-    for (int q = 0; q < pn; q++) {
-        while (pc[q] >= (i + 1) * (int)npos) i++;
-        if (w[q] + dsum[i] >= lb) b->cand[nc++] = pc[q];
-    }
-    b->ncand = nc;
     /* already decided by the first-order bound: the dual is not needed */
     if (lb >= skip_above || nt < 1) {
         b->lb = lb > parent_lb ? lb : parent_lb;
-        return fmax;
+        return keep_terms(f, b, pc, pn, dsum) ? fmax : NAN;
     }
     /* the dual bound on the top terms */
     ls_dual du;
@@ -1047,7 +1055,7 @@ static double ls_box_eval(const ls_fast *f, ls_box *b, double parent_lb, double 
     /* v is the value of the mu reached (each dual_value is exact for its mu) */
     if (v > lb) lb = v;
     b->lb = lb > parent_lb ? lb : parent_lb;
-    return fmax;
+    return keep_terms(f, b, pc, pn, dsum) ? fmax : NAN;
 }
 
 /* binary min-heap of boxes by lb */
