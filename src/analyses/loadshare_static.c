@@ -791,7 +791,7 @@ typedef struct ls_fast {
     double L[GQ_ERR_MAX_SOURCES][GQ_MAX_PLANETS];  /* scale |A_ai|: Lipschitz constants */
     double *F;                                     /* np x npos */
     double *Er, *Ei;                               /* nk x npos */
-    double *work;                                  /* npos */
+    double *work, *work2;                          /* np x npos: a box's term values, their rise */
     double drop;                                   /* bound on the sources left out */
     double gap[GQ_ERR_MAX_SOURCES];                /* largest gap of the source's class angles over
                                                    ** the positions; 2 pi when no shift symmetry */
@@ -803,7 +803,7 @@ static int cmp_double(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
-static void ls_fast_free(ls_fast *f) { if (f) { free(f->F); free(f->Er); free(f->Ei); free(f->work); free(f); } }
+static void ls_fast_free(ls_fast *f) { if (f) { free(f->F); free(f->Er); free(f->Ei); free(f->work); free(f->work2); free(f); } }
 
 /* drop_max: sources whose class does not return over the positions (which
 ** would break the shift symmetry below) are left out of the search when
@@ -845,7 +845,8 @@ static ls_fast *ls_fast_alloc(const ls_eval *v, double drop_max)
     f->Er = gq_calloc((size_t)(f->nk > 0 ? f->nk : 1) * npos, sizeof *f->Er);
     f->Ei = gq_calloc((size_t)(f->nk > 0 ? f->nk : 1) * npos, sizeof *f->Ei);
     f->work = gq_calloc((size_t)np * npos, sizeof *f->work);
-    if (!f->F || !f->Er || !f->Ei || !f->work) { ls_fast_free(f); return NULL; }
+    f->work2 = gq_calloc((size_t)np * npos, sizeof *f->work2);
+    if (!f->F || !f->Er || !f->Ei || !f->work || !f->work2) { ls_fast_free(f); return NULL; }
     /* Shift symmetry: when the positions span a whole period of every class
     ** that acts (each E_cl returns to 1 after npos steps) and the part without
     ** a free phase does not turn, moving every position on by s steps is the
@@ -934,17 +935,15 @@ static double dual_mix(const ls_dual *d, int na, double Fm, const double complex
 
 /* The terms of the parent's list pc (values at the box's centre in
 ** f->work) that can hold the maximum somewhere in box b: a term whose value
-** plus its largest rise over the box (dsum of its planet) stays below the
+** plus its largest rise over the box (f->work2) stays below the
 ** box's bound never does. 0 on ENOMEM. */
-static int keep_terms(const ls_fast *f, ls_box *b, const int *pc, int pn, const double *dsum)
+static int keep_terms(const ls_fast *f, ls_box *b, const int *pc, int pn)
 {
-    int nc = 0, i = 0, npos = (int)f->npos;
+    int nc = 0;
     b->cand = malloc((size_t)(pn > 0 ? pn : 1) * sizeof *b->cand);
     if (!b->cand) return 0;
-    for (int q = 0; q < pn; q++) {
-        while (pc[q] >= (i + 1) * npos) i++;
-        if (f->work[q] + dsum[i] >= b->lb) b->cand[nc++] = pc[q];
-    }
+    for (int q = 0; q < pn; q++)
+        if (f->work[q] + f->work2[q] >= b->lb) b->cand[nc++] = pc[q];
     b->ncand = nc;
     return 1;
 }
@@ -975,10 +974,18 @@ static double ls_box_eval(const ls_fast *f, ls_box *b, double parent_lb, double 
     /* the centre on the terms that can hold the maximum in the parent (every
     ** term at the root): the maximum there is exact, since the box lies in
     ** the parent; then the terms that can hold it in this box are kept */
-    double *w = f->work, dsum[GQ_MAX_PLANETS];
+    /* per term, the rise and fall over the box: Re(z e^{i d}) - Re z lies within
+    ** |Im z| |d| + |z| d^2 / 2, with z = c_aip at the centre (|z| = L_ia) */
+    double *w = f->work, *rise = f->work2, d2[GQ_MAX_PLANETS], dsum[GQ_MAX_PLANETS];
+    double complex u[GQ_ERR_MAX_SOURCES][GQ_MAX_PLANETS];
     for (int i = 0; i < np; i++) {
+        d2[i] = 0;
         dsum[i] = 0;
-        for (int a = 0; a < na; a++) dsum[i] += f->L[a][i] * b->h[a];
+        for (int a = 0; a < na; a++) {
+            d2[i] += 0.5 * f->L[a][i] * b->h[a] * b->h[a];
+            dsum[i] += f->L[a][i] * b->h[a];
+            u[a][i] = f->scale * f->A[a][i] * rot[a];
+        }
     }
     int i = 0;   /* the list is ascending in i npos + p: planet by planet */
     for (int q = 0; q < pn; q++) {
@@ -987,9 +994,17 @@ static double ls_box_eval(const ls_fast *f, ls_box *b, double parent_lb, double 
         double x = f->F[pc[q]];
         for (int k = 0; k < f->nk; k++)
             x += br[i][k] * f->Er[(size_t)k * npos + p] - bi[i][k] * f->Ei[(size_t)k * npos + p];
+        double s1 = 0;
+        for (int a = 0; a < na; a++) {
+            size_t e = (size_t)f->kof[a] * npos + p;
+            s1 += fabs(cimag(u[a][i]) * f->Er[e] + creal(u[a][i]) * f->Ei[e]) * b->h[a];
+        }
+        double r = s1 + d2[i];
+        if (r > dsum[i]) r = dsum[i];   /* the Lipschitz bound, when it is the smaller */
         w[q] = x * f->scale;
+        rise[q] = r;
         if (w[q] > fmax) fmax = w[q];
-        if (w[q] - dsum[i] > lb) lb = w[q] - dsum[i];
+        if (w[q] - r > lb) lb = w[q] - r;
         if (nt < LS_BOX_K || w[q] > topv[nt - 1]) {   /* insertion into the sorted top list */
             int at = nt < LS_BOX_K ? nt++ : nt - 1;
             while (at > 0 && topv[at - 1] < w[q]) {
@@ -1002,7 +1017,7 @@ static double ls_box_eval(const ls_fast *f, ls_box *b, double parent_lb, double 
     /* already decided by the first-order bound: the dual is not needed */
     if (lb >= skip_above || nt < 1) {
         b->lb = lb > parent_lb ? lb : parent_lb;
-        return keep_terms(f, b, pc, pn, dsum) ? fmax : NAN;
+        return keep_terms(f, b, pc, pn) ? fmax : NAN;
     }
     /* the dual bound on the top terms */
     ls_dual du;
@@ -1055,7 +1070,7 @@ static double ls_box_eval(const ls_fast *f, ls_box *b, double parent_lb, double 
     /* v is the value of the mu reached (each dual_value is exact for its mu) */
     if (v > lb) lb = v;
     b->lb = lb > parent_lb ? lb : parent_lb;
-    return keep_terms(f, b, pc, pn, dsum) ? fmax : NAN;
+    return keep_terms(f, b, pc, pn) ? fmax : NAN;
 }
 
 /* binary min-heap of boxes by lb */
