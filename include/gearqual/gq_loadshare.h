@@ -356,6 +356,17 @@ int gq_ls_static_phase_bound(const gq_case *c, const gq_model *m, const gq_ls_st
                              const gq_kinematics *k, const gq_ls_static_cfg *cfg, int j,
                              gq_ls_interval *iv, gq_error *err);
 
+/* The input torques of the admissible inputs: those with which some phase
+** set reproduces the calibration target (torque_target_stage within
+** torque_target_precision), over the readings of reachable_supports and
+** within torque_range. tin: torques evaluated admissible inputs reach; tout:
+** a rigorous superset (every admissible input's torque lies inside; stage
+** t's upper phase bound exact, its lower one from gq_ls_static_phase_bound).
+** adm (nadm bytes) says what each reading admits. No target or no torque:
+** tin = tout = NAN. Errors: GQ_EINPUT (precision above the excess), GQ_ENOMEM. */
+int gq_ls_static_torque_window(const gq_case *c, const gq_model *m, const gq_ls_static_cfg *cfg,
+                               double tin[2], double tout[2], char *adm, size_t nadm, gq_error *err);
+
 /* Sweep maximum max_{t,i} Omega_i of stage j for the case's errors with the
 ** source phases replaced by phase_rad (nsrc = gq_errors_sources of cfg->errors),
 ** at positions_per_rev positions per carrier revolution over the stage's sweep. */
@@ -428,6 +439,10 @@ typedef struct gq_ls_dynamic_cfg {
     int intervals;              /* dynamic_intervals: reachable sets from the Floquet basis (default yes) */
     int interval_max_eval;      /* dynamic_interval_evals: evaluations per stage search (default 32) */
     int no_outer_lower;         /* bench: 1 = skip the certified lower outer bound (its cost measured) */
+    /* the static keys (torque_target_stage, _precision, reachable_supports,
+    ** torque_range): the reachable sets' torques are those of the inputs
+    ** that reproduce the calibration target (gq_ls_static_torque_window) */
+    gq_ls_static_cfg st;
     /* dynamic_reachable_supports: the support readings of the reachable set's
     ** model class, the model's (always first: the analysis' own) then
     ** ISOTROPIC ones with their anisotropy fraction; default the model alone */

@@ -964,6 +964,7 @@ int gq_ls_dynamic_cfg_parse(gq_ini *ini, const gq_case *c, gq_ls_dynamic_cfg *cf
                              &cfg->interval_max_eval, err)))
         return rc;
     cfg->estimate_unum = 1;
+    if ((rc = gq_ls_static_cfg_parse(ini, c, &cfg->st, err))) return rc;   /* the calibration's conditioning */
     if (!(cfg->support_zeta < 1)) {
         const gq_ini_entry *e = gq_ini_find(ini, "loadshare", "support_zeta");
         return gq_error_set(err, GQ_EINPUT, ini->path, e ? e->line : 0, "loadshare.support_zeta",
@@ -1682,11 +1683,20 @@ static int put_union(gq_results *res, const char *key, const double *iv, int k, 
 /* One reading's search of stage j: the inner bound lo/hi (the phase interval
 ** plo/phh at the case's torque when given) and the inputs at its extremes. */
 static int dyn_search(const gq_model *m, const gq_ls_dynamic_out *o, const ls_basis *b, const double *Rt, int j,
-                      double s_lo, double s_hi, int budget, double *lo, double *hi, double *plo, double *phh,
-                      double *alo, double *ahi, long *nev, gq_ls_cert *ct)
+                      double s_lo, double s_hi, const double s_cert[2], int budget, double *lo, double *hi,
+                      double *plo, double *phh, double *alo, double *ahi, long *nev, gq_ls_cert *ct)
 {
     int have_ct = ct == NULL;   /* NULL: no certificate wanted */
     int nsrc = b->nsrc;
+    if (!have_ct && s_cert[1] != s_hi) {   /* the certificate over a wider range than the search's */
+        dyn_eval v;
+        memset(&v, 0, sizeof v);
+        v.lo = lo; v.hi = hi; v.arg_lo = alo; v.arg_hi = ahi; v.nsrc = nsrc;
+        int bad = dyn_eval_init(&v, m, o, b, Rt, j, s_cert[1]) || dyn_cert_build(&v, s_cert[0], s_cert[1], ct);
+        dyn_eval_free(&v);
+        if (bad) return GQ_ENOMEM;
+        have_ct = 1;
+    }
     /* searches: (scale, maximise) */
     const double sc[4] = {s_hi, 1.0, s_lo, 1.0};
     const int mx[4] = {1, 1, 0, 0};
@@ -1698,7 +1708,7 @@ static int dyn_search(const gq_model *m, const gq_ls_dynamic_out *o, const ls_ba
         v.lo = lo; v.hi = hi; v.plo = plo; v.phi_ = phh; v.arg_lo = alo; v.arg_hi = ahi; v.nsrc = nsrc;
         if (dyn_eval_init(&v, m, o, b, Rt, j, sc[r])) { dyn_eval_free(&v); return GQ_ENOMEM; }
         if (!have_ct && sc[r] == s_hi) {   /* the certificate's data from the evaluator at the largest scale */
-            if (dyn_cert_build(&v, s_lo, s_hi, ct)) { dyn_eval_free(&v); return GQ_ENOMEM; }
+            if (dyn_cert_build(&v, s_cert[0], s_hi, ct)) { dyn_eval_free(&v); return GQ_ENOMEM; }
             have_ct = 1;
         }
         v.target = 0;
@@ -1773,9 +1783,34 @@ static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cf
     int nsrc = rb[0]->nsrc, rc = GQ_OK;
     double T0 = c->input_torque_Nm, Tlo = T0, Thi = T0;
     if (cfg->torque_range_Nm[1] > 0) { Tlo = cfg->torque_range_Nm[0]; Thi = cfg->torque_range_Nm[1]; }
+    /* conditioned on the one load calibration: only the torques with which
+    ** some phase set reproduces the target are the study's; the search runs
+    ** over those admissible inputs reach (tin), the outer bound over a
+    ** rigorous superset (tout) */
+    double tin[2], tout[2], Tlo_o, Thi_o;
+    char adm[1200];
+    if ((rc = gq_ls_static_torque_window(c, m, &cfg->st, tin, tout, adm, sizeof adm, err))) return rc;
+    int cond = isfinite(tin[0]) && isfinite(tout[0]);
+    if (cond) { Tlo = tin[0]; Thi = tin[1]; }
     if (T0 < Tlo) Tlo = T0;
     if (T0 > Thi) Thi = T0;
+    Tlo_o = cond ? fmin(tout[0], Tlo) : Tlo;
+    Thi_o = cond ? fmax(tout[1], Thi) : Thi;
     double s_hi = T0 / Tlo, s_lo = T0 / Thi;
+    const double s_cert[2] = {T0 / Thi_o, T0 / Tlo_o};
+    if (cond) {
+        char text[1600];
+        snprintf(text, sizeof text, "the input torques of the admissible inputs, those with which some phase "
+                 "set reproduces the calibration target %s (as the static sets are conditioned): "
+                 "%.4g .. %.4g N m reached, %.4g .. %.4g N m rigorous (%s); the searches run over the first, "
+                 "the rigorous outer bounds hold over the second", cfg->st.torque_target, tin[0], tin[1],
+                 tout[0], tout[1], adm);
+        double v1[2] = {Tlo, Thi}, v2[2] = {Tlo_o, Thi_o};
+        if ((rc = gq_results_put_text(res, "loadshare_dynamic.reachable_condition", text, err)) ||
+            (rc = gq_results_put_vector(res, "loadshare_dynamic.torque_window_Nm", "N m", 2, v1, err)) ||
+            (rc = gq_results_put_vector(res, "loadshare_dynamic.torque_window_outer_Nm", "N m", 2, v2, err)))
+            return rc;
+    }
     int budget = cfg->interval_max_eval > 0 ? cfg->interval_max_eval : 32;
     long nev = 0;
     double *Rt[GQ_LS_DYN_MAX_READINGS] = {NULL};
@@ -1804,9 +1839,9 @@ static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cf
             for (int a = 0; a < nq; a++) { xlo[a] = INFINITY; xhi[a] = -INFINITY; }
             gq_ls_cert ct;
             memset(&ct, 0, sizeof ct);
-            rc = dyn_search(m, o, rb[r], Rt[r], j, s_lo, s_hi, budget, lo[r], hi[r], r ? xlo : plo,
+            rc = dyn_search(m, o, rb[r], Rt[r], j, s_lo, s_hi, s_cert, budget, lo[r], hi[r], r ? xlo : plo,
                             r ? xhi : phh, alo[r], ahi[r], &nev, cfg->no_outer_lower ? NULL : &ct);
-            if (!rc) dyn_outer(m, o, rb[r], Rt[r], j, s_hi, qol[r], qo[r]);
+            if (!rc) dyn_outer(m, o, rb[r], Rt[r], j, s_cert[1], qol[r], qo[r]);
             if (!rc && ct.la) dyn_cert_bounds(&ct, lo[r], qo[r], qol[r]);
             gq_ls_cert_free(&ct);
         }
@@ -1896,7 +1931,8 @@ static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cf
         }
         snprintf(text, sizeof text,
                  "superposition of the Floquet basis: every phase of every eccentricity, input torques "
-                 "%.4g .. %.4g N m, the support readings %s (%s; frames as in the model); per reading "
+                 "%.4g .. %.4g N m (the rigorous outer bounds: %.4g .. %.4g N m%s), the support readings %s "
+                 "(%s; frames as in the model); per reading "
                  "reachable = the range over the evaluated inputs (NLopt LN_SBPLX from the best of the case's "
                  "phases and 8 low-discrepancy sets, maximising each stage's coefficient at the smallest and "
                  "the case's torque, minimising it at the largest and the case's torque; %ld evaluations in all): "
@@ -1907,7 +1943,8 @@ static int dyn_reach(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cf
                  "end: a weighted average over the mesh cycles of affine minorants of the deviation of b from 1, "
                  "nonnegative for every phase and every torque of the range; not published where a planet may "
                  "lose contact: then no such bound exists)",
-                 Tlo, Thi, reads,
+                 Tlo, Thi, Tlo_o, Thi_o, cond ? "; conditioned on the calibration target: reachable_condition" : "",
+                 reads,
                  nread > 1 ? "isotropic: every sun, ring and carrier's lateral bearings at k_x = k_y = "
                              "their mean kbar; anisotropy A: at kbar +/- A (k_x - k_y) / 2; each reading its "
                              "own Floquet basis at the analysis' step"

@@ -1423,38 +1423,80 @@ typedef struct st_sets {
     char adm[1200];                                    /* the readings' admissibility */
 } st_sets;
 
-/* The conditioned sets under one support reading (sr, called name), stage
-** t the calibration target, iv[] its phase intervals at the case's torque. */
-static int st_condition(const gq_case *c, const gq_model *m, const gq_ls_static *sr,
-                        const gq_kinematics *k, const gq_ls_static_cfg *cfg, int t, const char *name,
-                        double tmin, double tmax, gq_ls_interval *iv, st_sets *z, gq_error *err)
+/* The target band: stage t's coefficient at the case's inputs (the torque
+** was fitted to the target) +- torque_target_precision, as an excess band
+** z->e_lo .. z->e_hi. */
+static int st_target_band(const gq_case *c, const gq_model *m, const gq_ls_static *s,
+                          const gq_kinematics *k, const gq_ls_static_cfg *cfg, int t, st_sets *z,
+                          gq_error *err)
 {
-    int ns = m->n_stages, rc;
+    gq_err_source src[GQ_ERR_MAX_SOURCES];
+    double phi0[GQ_ERR_MAX_SOURCES];
+    int nsrc = gq_errors_sources(&cfg->errors, src);
+    for (int a = 0; a < nsrc; a++)
+        phi0[a] = gq_errors_source_ecc((gq_errors *)&cfg->errors, &src[a])->phase_rad;
+    z->e_c = gq_ls_static_max_at(c, m, s, k, cfg, t, phi0, cfg->positions_per_rev) - 1.0;
+    z->e_lo = z->e_c - cfg->torque_target_precision;
+    z->e_hi = z->e_c + cfg->torque_target_precision;
+    if (!(z->e_lo > 0))
+        return gq_error_set(err, GQ_EINPUT, c->model_path, 0, "loadshare.torque_target_precision",
+                            "stage %d's coefficient at the case's inputs is %.6g: its excess is not "
+                            "above the precision %g, so no band of torques reproduces it", t + 1,
+                            1.0 + z->e_c, cfg->torque_target_precision);
+    return GQ_OK;
+}
+
+/* The torques with which reading sr (called name) reproduces the calibration
+** target (stage t, iv[t] its phase interval at the case's torque), into
+** z->tin / z->tout and z->adm; *ta_lo_o, *ta_hi the reading's rigorous
+** interval. 0 in *ok: the reading cannot reproduce the target. */
+static int st_torque_band(const gq_case *c, const gq_model *m, const gq_ls_static *sr,
+                          const gq_kinematics *k, const gq_ls_static_cfg *cfg, int t, const char *name,
+                          double tmin, double tmax, gq_ls_interval *iv, st_sets *z, double *ta_lo_o,
+                          double *ta_hi, int *ok, gq_error *err)
+{
     double t0 = fabs(c->input_torque_Nm);
     size_t l = strlen(z->adm);
+    *ok = 0;
     /* the torques that reproduce the target: hi_t is exact; lo_t' from the bound */
-    double ta_hi = t0 * (iv[t].hi - 1.0) / z->e_lo;
-    if (ta_hi > tmax) ta_hi = tmax;
-    if (ta_hi < tmin) {
+    *ta_hi = t0 * (iv[t].hi - 1.0) / z->e_lo;
+    if (*ta_hi > tmax) *ta_hi = tmax;
+    if (*ta_hi < tmin) {
         snprintf(z->adm + l, sizeof z->adm - l, "%s%s: not admissible (its largest stage %d coefficient "
                  "over every phase, %.6g at %.4g N m, reproduces the target's excess %.4g only at "
                  "%.3g N m or less, below torque_range %.4g N m)", l ? "; " : "", name, t + 1, iv[t].hi,
                  t0, z->e_lo, t0 * (iv[t].hi - 1.0) / z->e_lo, tmin);
         return GQ_OK;
     }
-    if ((rc = gq_ls_static_phase_bound(c, m, sr, k, cfg, t, &iv[t], err))) return rc;
+    int rc = gq_ls_static_phase_bound(c, m, sr, k, cfg, t, &iv[t], err);
+    if (rc) return rc;
     z->nbox[t] += iv[t].bound_boxes;
-    double ta_lo_o = t0 * (iv[t].lo_outer - 1.0) / z->e_hi, ta_lo = t0 * (iv[t].lo - 1.0) / z->e_hi;
-    if (ta_lo_o < tmin) ta_lo_o = tmin;
+    double ta_lo = t0 * (iv[t].lo - 1.0) / z->e_hi;
+    *ta_lo_o = t0 * (iv[t].lo_outer - 1.0) / z->e_hi;
+    if (*ta_lo_o < tmin) *ta_lo_o = tmin;
     if (ta_lo < tmin) ta_lo = tmin;
-    if (ta_lo_o < z->tout[0]) z->tout[0] = ta_lo_o;
-    if (ta_hi > z->tout[1]) z->tout[1] = ta_hi;
-    if (ta_lo <= ta_hi) {
+    if (*ta_lo_o < z->tout[0]) z->tout[0] = *ta_lo_o;
+    if (*ta_hi > z->tout[1]) z->tout[1] = *ta_hi;
+    if (ta_lo <= *ta_hi) {
         if (ta_lo < z->tin[0]) z->tin[0] = ta_lo;
-        if (ta_hi > z->tin[1]) z->tin[1] = ta_hi;
+        if (*ta_hi > z->tin[1]) z->tin[1] = *ta_hi;
     }
     snprintf(z->adm + l, sizeof z->adm - l, "%s%s: admissible, input torque %.4g .. %.4g N m reached "
-             "(rigorous %.4g .. %.4g)", l ? "; " : "", name, ta_lo, ta_hi, ta_lo_o, ta_hi);
+             "(rigorous %.4g .. %.4g)", l ? "; " : "", name, ta_lo, *ta_hi, *ta_lo_o, *ta_hi);
+    *ok = 1;
+    return GQ_OK;
+}
+
+/* The conditioned sets under one support reading (sr, called name), stage
+** t the calibration target, iv[] its phase intervals at the case's torque. */
+static int st_condition(const gq_case *c, const gq_model *m, const gq_ls_static *sr,
+                        const gq_kinematics *k, const gq_ls_static_cfg *cfg, int t, const char *name,
+                        double tmin, double tmax, gq_ls_interval *iv, st_sets *z, gq_error *err)
+{
+    int ns = m->n_stages, ok = 0;
+    double t0 = fabs(c->input_torque_Nm), ta_lo_o, ta_hi;
+    int rc = st_torque_band(c, m, sr, k, cfg, t, name, tmin, tmax, iv, z, &ta_lo_o, &ta_hi, &ok, err);
+    if (rc || !ok) return rc;
     char t2[512];
     for (int j = 0; j < ns; j++) {
         if (j == t) continue;
@@ -1556,21 +1598,7 @@ static int st_intervals(const gq_case *c, const gq_model *m, const gq_ls_static 
     }
     z->tin[0] = z->tout[0] = INFINITY;
     z->tin[1] = z->tout[1] = -INFINITY;
-    if (t >= 0) {   /* the target band: the calibrated coefficient at the case's inputs +- the precision */
-        gq_err_source src[GQ_ERR_MAX_SOURCES];
-        double phi0[GQ_ERR_MAX_SOURCES];
-        int nsrc = gq_errors_sources(&cfg->errors, src);
-        for (int a = 0; a < nsrc; a++)
-            phi0[a] = gq_errors_source_ecc((gq_errors *)&cfg->errors, &src[a])->phase_rad;
-        z->e_c = gq_ls_static_max_at(c, m, s, k, cfg, t, phi0, cfg->positions_per_rev) - 1.0;
-        z->e_lo = z->e_c - cfg->torque_target_precision;
-        z->e_hi = z->e_c + cfg->torque_target_precision;
-        if (!(z->e_lo > 0))
-            rc = gq_error_set(err, GQ_EINPUT, c->model_path, 0, "loadshare.torque_target_precision",
-                              "stage %d's coefficient at the case's inputs is %.6g: its excess is not "
-                              "above the precision %g, so no band of torques reproduces it", t + 1,
-                              1.0 + z->e_c, cfg->torque_target_precision);
-    }
+    if (t >= 0) rc = st_target_band(c, m, s, k, cfg, t, z, err);
     for (int r = 0; r < nread && !rc; r++) {
         const gq_ls_supports *sup = &reads[r];
         int is_static = sup->reading == cfg->supports.reading && sup->floating == cfg->supports.floating;
@@ -1652,6 +1680,65 @@ static int st_intervals(const gq_case *c, const gq_model *m, const gq_ls_static 
             rc = gq_results_put_vector(res, "loadshare_static.torque_admissible_outer_Nm", "N m", 2, z->tout,
                                        err);
     }
+    free(iv);
+    free(z);
+    return rc;
+}
+
+/* The input torques of the admissible inputs (those that reproduce the
+** calibration target, as st_intervals conditions the static sets) over the
+** readings of reachable_supports: tin the torques evaluated admissible inputs
+** reach, tout a rigorous superset (every admissible input's torque lies
+** inside), both within torque_range; what each reading admits into adm.
+** Without a target (torque_target_stage 0) or torque: tin = tout = NAN. */
+int gq_ls_static_torque_window(const gq_case *c, const gq_model *m, const gq_ls_static_cfg *cfg,
+                               double tin[2], double tout[2], char *adm, size_t nadm, gq_error *err)
+{
+    int t = cfg->torque_target_stage - 1, rc;
+    tin[0] = tin[1] = tout[0] = tout[1] = NAN;
+    if (adm && nadm) adm[0] = 0;
+    if (t < 0 || t >= m->n_stages || !(fabs(c->input_torque_Nm) > 0)) return GQ_OK;
+    double t0 = fabs(c->input_torque_Nm), tmin = cfg->torque_range_Nm[0], tmax = cfg->torque_range_Nm[1];
+    if (!(tmin > 0) || !(tmax >= tmin)) tmin = tmax = t0;
+    gq_kinematics k;
+    if ((rc = gq_kinematics_from_case(c, m, &k, err))) return rc;
+    gq_ls_supports only = cfg->supports;
+    int nread = cfg->n_reach_supports;
+    const gq_ls_supports *reads = nread > 0 ? cfg->reach_supports : &only;
+    if (nread <= 0) nread = 1;
+    gq_ls_interval *iv = gq_calloc((size_t)m->n_stages, sizeof *iv);
+    st_sets *z = gq_calloc(1, sizeof *z);
+    gq_ls_static *s = NULL;
+    if (!iv || !z) {
+        rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare: out of memory");
+        goto out;
+    }
+    z->tin[0] = z->tout[0] = INFINITY;
+    z->tin[1] = z->tout[1] = -INFINITY;
+    if ((rc = gq_ls_static_alloc(c, m, &only, &s, err)) || (rc = st_target_band(c, m, s, &k, cfg, t, z, err)))
+        goto out;
+    for (int r = 0; r < nread && !rc; r++) {
+        gq_ls_static *own = NULL;
+        const gq_ls_static *sr = s;
+        if (reads[r].reading != cfg->supports.reading || reads[r].floating != cfg->supports.floating) {
+            if ((rc = gq_ls_static_alloc(c, m, &reads[r], &own, err))) break;
+            sr = own;
+        }
+        char name[160];
+        gq_ls_supports_name(&reads[r], c->n_stages, name, sizeof name);
+        double lo_o, hi;
+        int ok;
+        rc = gq_ls_static_phase_interval(c, m, sr, &k, cfg, t, &iv[t], err);
+        if (!rc) rc = st_torque_band(c, m, sr, &k, cfg, t, name, tmin, tmax, iv, z, &lo_o, &hi, &ok, err);
+        gq_ls_static_free(own);
+    }
+    if (!rc) {
+        if (z->tin[0] <= z->tin[1]) { tin[0] = z->tin[0]; tin[1] = z->tin[1]; }
+        if (z->tout[0] <= z->tout[1]) { tout[0] = z->tout[0]; tout[1] = z->tout[1]; }
+        if (adm && nadm) snprintf(adm, nadm, "%s", z->adm);
+    }
+out:
+    gq_ls_static_free(s);
     free(iv);
     free(z);
     return rc;

@@ -115,7 +115,7 @@ static const char *const K_LOADSHARE_DYNAMIC[] = {
     "s[0-9]_ring_pi_[0-9]*", "s[0-9]_sun_b", "s[0-9]_sun_force", "s[0-9]_sun_max",
     "s[0-9]_sun_pi_[0-9]*", "steps", "s[0-9]_window_s", "s[0-9]_hunting_period_s", "s[0-9]_pi_running_max",
     "s[0-9]_last_rise_fraction", "transient_s", "decay_time_s", "system_period_s", "window_exact",
-    "shots", "?repeat_by_window", "?repeat_rel", "?interval_method", "?*_phase_interval", "?*_reachable", "?*_reachable_outer", "?*_reachable_argmax", "?*_reachable_argmin", "*_reachable_by_*", "*_reachable_outer_by_*", "*_reachable_argmin_by_*", "*_reachable_argmax_by_*", "?*.u_num", "?parametric_period_s", "?solver", NULL
+    "shots", "?repeat_by_window", "?repeat_rel", "?interval_method", "?reachable_condition", "?torque_window_Nm", "?torque_window_outer_Nm", "?*_phase_interval", "?*_reachable", "?*_reachable_outer", "?*_reachable_argmax", "?*_reachable_argmin", "*_reachable_by_*", "*_reachable_outer_by_*", "*_reachable_argmin_by_*", "*_reachable_argmax_by_*", "?*.u_num", "?parametric_period_s", "?solver", NULL
 };
 static const char *const K_MONTECARLO[] = {
     "model_choice", "not_applicable", "s[0-9]_hist", "s[0-9]_max", "s[0-9]_mean", "s[0-9]_min",
