@@ -88,33 +88,95 @@ typedef struct blk {
 
 /* The accelerations Acc (n x nc) of y' = A(t) y + f(t) for every column (the
 ** displacement half of y' is the rate half of y: the stepper uses it directly).
-** same_t: t is the time of the call before (RK4's two mid-step stages): the
-** error phasors and the turning supports' angles are kept. The columns in
+** same_t: t and kv are those of the call before (RK4's two mid-step stages):
+** the error phasors, the turning supports' angles and the error forcing of
+** the meshes (blk_force) are kept. The columns in
 ** chunks of BLK_W (nc a multiple of it: the blocks are padded with zero
-** columns), each chunk's sums in vector registers; every column's arithmetic
-** is that of the plain loops, term by term in the same order. */
-enum { BLK_W = 8 };
+** columns), up to BLK_G chunks at a time (blk_rhs_group): every sparse row,
+** mesh and support is walked once per group, its coefficients applied to each
+** chunk of the group in vector registers. Every column's arithmetic is that of
+** the plain loops, term by term in the same order (the constant part, the
+** torque, the meshes in order, the turning supports), so the grouping does not
+** change a bit. */
+enum { BLK_W = 8, BLK_G = 6 };
 typedef double blk_v __attribute__((vector_size(BLK_W * sizeof(double))));
 typedef double blk_vu __attribute__((vector_size(BLK_W * sizeof(double)), aligned(sizeof(double)), may_alias));
 #define vld(p) (*(const blk_vu *)(p))
 #define vst(p, v) (*(blk_vu *)(p) = (v))
 
-GQ_HOT static void blk_rhs(blk *b, double t, int same_t, const double *kv, const double *Y, double *Acc)
+/* The columns c0 .. c0 + G BLK_W - 1 of blk_rhs (G <= BLK_G, a constant where
+** it is inlined: the loops over the group unroll into registers). */
+static inline __attribute__((always_inline)) void blk_rhs_group(const blk *b, const double *kv, const double *Y,
+                                                                double *Acc, int c0, int G)
 {
     const dyn *d = b->d;
     int n = b->n, nc = b->nc;
-    if (!same_t) {
-        for (int g = 0; g < b->ng; g++)
-            if (b->g[g].src != LS_GROUP_TORQUE) b->ph[g] = cexp(I * b->g[g].nu * d->w_in * t);
-        for (int a = 0; a < d->nrot; a++) {
-            const rot_support *r = &d->rot[a];
-            double dk = 0.5 * (r->kx - r->ky), dc = 0.5 * (r->cx - r->cy), rt = r->rate_rad_s;
-            b->rc[2 * a] = 1;
-            b->rc[2 * a + 1] = 0;
-            if (dk != 0 || dc != 0) { b->rc[2 * a] = cos(2.0 * rt * t); b->rc[2 * a + 1] = sin(2.0 * rt * t); }
+    const blk_v zero = {0};
+    blk_v x[BLK_G];
+    /* the constant part, row by row */
+    for (int r = 0; r < n; r++) {
+        for (int j = 0; j < G; j++) x[j] = zero;
+        for (int a = d->rp[r]; a < d->rp[r + 1]; a++) {
+            const double *y = Y + (size_t)d->ci[a] * nc + c0;
+            double cv = d->cv[a];
+            for (int j = 0; j < G; j++) x[j] -= cv * vld(y + j * BLK_W);
+        }
+        for (int j = 0; j < G; j++) vst(Acc + (size_t)r * nc + c0 + j * BLK_W, x[j]);
+    }
+    for (int g = 0; g < b->ng; g++)
+        if (b->g[g].src == LS_GROUP_TORQUE && b->gcol[g] >= c0 && b->gcol[g] < c0 + G * BLK_W)
+            for (int r = 0; r < n; r++)
+                if (d->Fm[r] != 0) Acc[(size_t)r * nc + b->gcol[g]] += d->Fm[r];
+    const double *fe = b->f;
+    for (int e = 0; e < d->nm; e++) {
+        const gq_mesh *ms = &d->m->mesh[e];
+        double k = kv[e], cm = d->cm[e];
+        blk_v sq[BLK_G], sr[BLK_G];
+        for (int j = 0; j < G; j++) { sq[j] = zero; sr[j] = zero; }
+        for (int a = 0; a < ms->nnz; a++) {
+            double cf = ms->coef[a];
+            const double *yq = Y + (size_t)ms->idx[a] * nc + c0, *yr = Y + (size_t)(n + ms->idx[a]) * nc + c0;
+            for (int j = 0; j < G; j++) {
+                sq[j] += cf * vld(yq + j * BLK_W);
+                sr[j] += cf * vld(yr + j * BLK_W);
+            }
+        }
+        for (int j = 0; j < G; j++) {
+            sq[j] = -k * sq[j] - cm * sr[j];
+            if (c0 + (j + 1) * BLK_W > b->c0) sq[j] += vld(fe + (size_t)e * nc + c0 + j * BLK_W);   /* 0 but at the forced columns */
+        }
+        for (int a = 0; a < ms->nnz; a++) {
+            double w = d->minv[ms->idx[a]] * ms->coef[a];
+            double *acc = Acc + (size_t)ms->idx[a] * nc + c0;
+            for (int j = 0; j < G; j++) vst(acc + j * BLK_W, vld(acc + j * BLK_W) + w * sq[j]);
         }
     }
-    /* the forcing of the error groups on each mesh: k Delta + c Delta' (eq. 26), per column */
+    /* supports turning relative to the carrier: K(t), C(t) of loadshare_dyn.h */
+    for (int a = 0; a < d->nrot; a++) {
+        const rot_support *r = &d->rot[a];
+        double kb = 0.5 * (r->kx + r->ky), dk = 0.5 * (r->kx - r->ky);
+        double cb = 0.5 * (r->cx + r->cy), dc = 0.5 * (r->cx - r->cy);
+        double c2 = b->rc[2 * a], s2 = b->rc[2 * a + 1], rt = r->rate_rad_s;
+        double kxx = kb + dk * c2, kxy = dk * s2, kyy = kb - dk * c2;
+        double cxx = cb + dc * c2, cxy = dc * s2, cyy = cb - dc * c2;
+        double mx = d->minv[r->ix], my = d->minv[r->ix + 1];
+        for (int j = 0; j < G; j++) {
+            int cj = c0 + j * BLK_W;
+            blk_v qx = vld(Y + (size_t)r->ix * nc + cj), qy = vld(Y + (size_t)(r->ix + 1) * nc + cj);
+            blk_v vx = vld(Y + (size_t)(n + r->ix) * nc + cj), vy = vld(Y + (size_t)(n + r->ix + 1) * nc + cj);
+            double *ax = Acc + (size_t)r->ix * nc + cj, *ay = ax + nc;
+            blk_v ux = vx + rt * qy, uy = vy - rt * qx;
+            vst(ax, vld(ax) - mx * (kxx * qx + kxy * qy + cxx * ux + cxy * uy));
+            vst(ay, vld(ay) - my * (kxy * qx + kyy * qy + cxy * ux + cyy * uy));
+        }
+    }
+}
+
+/* The forcing of the error groups on each mesh at the columns: k Delta + c Delta' (eq. 26). */
+GQ_HOT __attribute__((noinline)) static void blk_force(blk *b, const double *kv)
+{
+    const dyn *d = b->d;
+    int nc = b->nc;
     double *fe = b->f;   /* nm x nc: the error terms of each mesh at the columns (0 elsewhere) */
     for (int e = 0; e < d->nm; e++) {
         double k = kv[e], cm = d->cm[e];
@@ -126,64 +188,35 @@ GQ_HOT static void blk_rhs(blk *b, double t, int same_t, const double *kv, const
             fe[(size_t)e * nc + c + 1] = k * cimag(z) + cm * cimag(zd);
         }
     }
-    const blk_v zero = {0};
-    /* the constant part, row by row, two chunks at a time (independent sums) */
-    for (int c0 = 0; c0 < nc; c0 += 2 * BLK_W) {
-        if (c0 + BLK_W < nc)
-            for (int r = 0; r < n; r++) {
-                blk_v x = zero, x2 = zero;
-                for (int a = d->rp[r]; a < d->rp[r + 1]; a++) {
-                    const double *y = Y + (size_t)d->ci[a] * nc + c0;
-                    x -= d->cv[a] * vld(y);
-                    x2 -= d->cv[a] * vld(y + BLK_W);
-                }
-                vst(Acc + (size_t)r * nc + c0, x);
-                vst(Acc + (size_t)r * nc + c0 + BLK_W, x2);
-            }
-        else
-            for (int r = 0; r < n; r++) {
-                blk_v x = zero;
-                for (int a = d->rp[r]; a < d->rp[r + 1]; a++) x -= d->cv[a] * vld(Y + (size_t)d->ci[a] * nc + c0);
-                vst(Acc + (size_t)r * nc + c0, x);
-            }
-    }
-    for (int c0 = 0; c0 < nc; c0 += BLK_W) {
+}
+
+GQ_HOT static void blk_rhs(blk *b, double t, int same_t, const double *kv, const double *Y, double *Acc)
+{
+    const dyn *d = b->d;
+    int nc = b->nc;
+    if (!same_t) {
         for (int g = 0; g < b->ng; g++)
-            if (b->g[g].src == LS_GROUP_TORQUE && b->gcol[g] >= c0 && b->gcol[g] < c0 + BLK_W)
-                for (int r = 0; r < n; r++)
-                    if (d->Fm[r] != 0) Acc[(size_t)r * nc + b->gcol[g]] += d->Fm[r];
-        for (int e = 0; e < d->nm; e++) {
-            const gq_mesh *ms = &d->m->mesh[e];
-            double k = kv[e], cm = d->cm[e];
-            blk_v sq = zero, sr = zero;
-            for (int a = 0; a < ms->nnz; a++) {
-                double cf = ms->coef[a];
-                sq += cf * vld(Y + (size_t)ms->idx[a] * nc + c0);
-                sr += cf * vld(Y + (size_t)(n + ms->idx[a]) * nc + c0);
-            }
-            blk_v f = -k * sq - cm * sr;
-            if (c0 + BLK_W > b->c0) f += vld(fe + (size_t)e * nc + c0);   /* 0 but at the forced columns */
-            for (int a = 0; a < ms->nnz; a++) {
-                double w = d->minv[ms->idx[a]] * ms->coef[a];
-                double *acc = Acc + (size_t)ms->idx[a] * nc + c0;
-                vst(acc, vld(acc) + w * f);
-            }
-        }
-        /* supports turning relative to the carrier: K(t), C(t) of loadshare_dyn.h */
+            if (b->g[g].src != LS_GROUP_TORQUE) b->ph[g] = cexp(I * b->g[g].nu * d->w_in * t);
         for (int a = 0; a < d->nrot; a++) {
             const rot_support *r = &d->rot[a];
-            double kb = 0.5 * (r->kx + r->ky), dk = 0.5 * (r->kx - r->ky);
-            double cb = 0.5 * (r->cx + r->cy), dc = 0.5 * (r->cx - r->cy);
-            double c2 = b->rc[2 * a], s2 = b->rc[2 * a + 1], rt = r->rate_rad_s;
-            double kxx = kb + dk * c2, kxy = dk * s2, kyy = kb - dk * c2;
-            double cxx = cb + dc * c2, cxy = dc * s2, cyy = cb - dc * c2;
-            double mx = d->minv[r->ix], my = d->minv[r->ix + 1];
-            blk_v qx = vld(Y + (size_t)r->ix * nc + c0), qy = vld(Y + (size_t)(r->ix + 1) * nc + c0);
-            blk_v vx = vld(Y + (size_t)(n + r->ix) * nc + c0), vy = vld(Y + (size_t)(n + r->ix + 1) * nc + c0);
-            double *ax = Acc + (size_t)r->ix * nc + c0, *ay = ax + nc;
-            blk_v ux = vx + rt * qy, uy = vy - rt * qx;
-            vst(ax, vld(ax) - mx * (kxx * qx + kxy * qy + cxx * ux + cxy * uy));
-            vst(ay, vld(ay) - my * (kxy * qx + kyy * qy + cxy * ux + cyy * uy));
+            double dk = 0.5 * (r->kx - r->ky), dc = 0.5 * (r->cx - r->cy), rt = r->rate_rad_s;
+            b->rc[2 * a] = 1;
+            b->rc[2 * a + 1] = 0;
+            if (dk != 0 || dc != 0) { b->rc[2 * a] = cos(2.0 * rt * t); b->rc[2 * a + 1] = sin(2.0 * rt * t); }
+        }
+    }
+    if (!same_t) blk_force(b, kv);
+    /* the chunks in groups of BLK_G, the last group the rest */
+    int nch = nc / BLK_W;
+    for (int c = 0; c < nch; c += BLK_G) {
+        int c0 = c * BLK_W;
+        switch (nch - c < BLK_G ? nch - c : BLK_G) {
+        case 1: blk_rhs_group(b, kv, Y, Acc, c0, 1); break;
+        case 2: blk_rhs_group(b, kv, Y, Acc, c0, 2); break;
+        case 3: blk_rhs_group(b, kv, Y, Acc, c0, 3); break;
+        case 4: blk_rhs_group(b, kv, Y, Acc, c0, 4); break;
+        case 5: blk_rhs_group(b, kv, Y, Acc, c0, 5); break;
+        default: blk_rhs_group(b, kv, Y, Acc, c0, BLK_G); break;
         }
     }
 }
