@@ -401,7 +401,7 @@ typedef struct gq_ls_dynamic_cfg {
     int samples_per_step;       /* floquet_samples_per_step: output samples per step (default 1; > 1 with
                                 ** substeps <= 1 only: a longer step, the records between by Hermite) */
     int estimate_unum;          /* 1: also the basis at twice the step (u_num by step halving) */
-    int serial_bases;           /* tests: 1 = the two bases one after the other (default: on two threads) */
+    int serial_bases;           /* tests: 1 = the bases one after the other (default: each on a thread) */
     int intervals;              /* dynamic_intervals: reachable sets from the Floquet basis (default yes) */
     int interval_max_eval;      /* dynamic_interval_evals: evaluations per stage search (default 32) */
     /* dynamic_reachable_supports: the support readings of the reachable set's

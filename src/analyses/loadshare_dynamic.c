@@ -458,13 +458,20 @@ static int dyn_reading_basis(const gq_case *c, const gq_model *m, const gq_ls_dy
     return rc;
 }
 
-/* One Floquet basis (gq_ls_floquet_basis) as a job for a thread. */
+/* One Floquet basis as a job for a thread: the model's (sup NULL:
+** gq_ls_floquet_basis on the system d) or a further support reading's
+** (dyn_reading_basis). */
 typedef struct basis_job {
+    const gq_case *c;
+    const gq_model *m;
+    const gq_ls_dynamic_cfg *cfg;
+    const gq_ls_supports *sup;
+    const gq_frac *car;
+    double w_in, scale;
     const dyn *d;
-    const gq_errors *e;
     const gq_kinematics *k;
     const double *sign;
-    double torque_Nm, Tp_s;
+    double Tp_s;
     long np;
     int substeps, stride;
     ls_basis *b;
@@ -476,8 +483,10 @@ static void *basis_job_run(void *arg)
 {
     basis_job *j = arg;
     gq_error_clear(&j->err);
-    j->rc = gq_ls_floquet_basis(j->d, j->e, j->k, j->sign, j->torque_Nm, j->Tp_s, j->np, j->substeps, j->stride,
-                                j->b, &j->err);
+    j->rc = j->sup ? dyn_reading_basis(j->c, j->m, j->cfg, j->sup, j->car, j->w_in, j->scale, j->d, j->k, j->sign,
+                                       j->Tp_s, j->np, j->substeps, j->b, &j->err)
+                   : gq_ls_floquet_basis(j->d, &j->cfg->errors, j->k, j->sign, j->c->input_torque_Nm, j->Tp_s, j->np,
+                                         j->substeps, j->stride, j->b, &j->err);
     return NULL;
 }
 
@@ -764,26 +773,32 @@ int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_c
         while (sps > 1 && npTp % (2L * sps) != 0) sps--;
         if (sps > 1) sub = -sps;
         out->lam_max_h = sub > 0 ? lam_dt / sub : lam_dt * -sub;
-        /* the basis at the step and at twice the step (u_num; the even samples): two
-        ** independent computations on disjoint memory, the second on a thread of its own
-        ** (the same results as one after the other, bit for bit) */
-        basis_job j2 = {&d, &cfg->errors, &k, st->sign, c->input_torque_Nm, Tp_s, npTp, sub, 2, &bf[1], {0}, GQ_OK};
-        int two = cfg->estimate_unum && npTp % 2 == 0, threaded = 0;
-        pthread_t th;
-        if (two && !cfg->serial_bases) threaded = pthread_create(&th, NULL, basis_job_run, &j2) == 0;
-        rc = gq_ls_floquet_basis(&d, &cfg->errors, &k, st->sign, c->input_torque_Nm, Tp_s, npTp, sub, 1, &bf[0], err);
-        if (threaded) pthread_join(th, NULL);
-        else if (two && !rc) basis_job_run(&j2);
-        if (!rc && two && j2.rc) {
-            rc = j2.rc;
-            if (err) *err = j2.err;
+        /* the bases: at the step, at twice the step (u_num; the even samples) and one
+        ** at the step per further support reading of the reachable set. Independent
+        ** computations on disjoint memory, each on a thread of its own (the first on
+        ** this one): the same results as one after the other, bit for bit */
+        int two = cfg->estimate_unum && npTp % 2 == 0, nj = 0;
+        basis_job jb[2 + GQ_LS_DYN_MAX_READINGS];
+        pthread_t th[2 + GQ_LS_DYN_MAX_READINGS];
+        int started[2 + GQ_LS_DYN_MAX_READINGS] = {0};
+        jb[nj++] = (basis_job){c, m, cfg, NULL, car, w_in, scale, &d, &k, st->sign, Tp_s, npTp, sub, 1, &bf[0], {0}, GQ_OK};
+        if (two) jb[nj++] = (basis_job){c, m, cfg, NULL, car, w_in, scale, &d, &k, st->sign, Tp_s, npTp, sub, 2, &bf[1], {0}, GQ_OK};
+        for (int r = 0; r < nextra; r++)
+            jb[nj++] = (basis_job){c, m, cfg, &cfg->reach_supports[1 + r], car, w_in, scale, &d, &k, st->sign, Tp_s, npTp,
+                                   sub, 1, &bf[2 + r], {0}, GQ_OK};
+        for (int a = 1; a < nj && !cfg->serial_bases; a++)
+            started[a] = pthread_create(&th[a], NULL, basis_job_run, &jb[a]) == 0;
+        basis_job_run(&jb[0]);
+        for (int a = 1; a < nj; a++) {
+            if (started[a]) pthread_join(th[a], NULL);
+            else basis_job_run(&jb[a]);
         }
+        for (int a = 0; a < nj && !rc; a++)
+            if (jb[a].rc) {
+                rc = jb[a].rc;
+                if (err) *err = jb[a].err;
+            }
         if (rc) { slow_modes_free(&sm); goto done; }
-        /* the further support readings of the reachable set: one basis each at the step */
-        for (int r = 0; r < nextra; r++) {
-            if ((rc = dyn_reading_basis(c, m, cfg, &cfg->reach_supports[1 + r], car, w_in, scale, &d, &k, st->sign, Tp_s, npTp, sub,
-                                        &bf[2 + r], err))) { slow_modes_free(&sm); goto done; }
-        }
         gq_ls_floquet_forces(&bf[0], bf[0].phase0_rad, 1.0, out->nt, out->F_N);
         out->n_steps = bf[0].n_steps + bf[1].n_steps;
         /* column right-hand sides: n_rhs counts the stages of both passes, n_cols the

@@ -828,16 +828,16 @@ START_TEST(test_readings_config)
 }
 END_TEST
 
-/* The two bases of the analysis (at the step and at twice it) on two threads
-** give the same results, bit for bit, as one after the other. */
+/* The bases of the analysis (at the step, at twice it, and one per further
+** support reading) each on a thread of their own give the same results, bit
+** for bit, as one after the other. */
 START_TEST(test_threaded_bases_bit_identical)
 {
     gq_case c;
     gq_ls_dynamic_cfg cfg;
-    tv_case(&c, &cfg);
+    const double an[3] = {1, 0, 0.5};
+    reach_cfg(&c, &cfg, 3, an);   /* an anisotropic ring: the readings differ */
     gq_model *m = build(&c);
-    cfg.intervals = 1;
-    cfg.interval_max_eval = 12;
     cfg.estimate_unum = 1;
     gq_results *r[2];
     for (int k = 0; k < 2; k++) {
@@ -861,6 +861,8 @@ START_TEST(test_threaded_bases_bit_identical)
     }
     ck_assert(nnum > 20);
     ck_assert(res_scalar(r[0], "loadshare_dynamic.s1_max.u_num") > 0);
+    ck_assert(gq_results_get(r[0], "loadshare_dynamic.s1_max_reachable_by_isotropic") != NULL);
+    ck_assert(gq_results_get(r[0], "loadshare_dynamic.s1_max_reachable_by_aniso50") != NULL);
     gq_results_free(r[0]);
     gq_results_free(r[1]);
     gq_model_free(m);
