@@ -24,4 +24,9 @@ char *gq_io_utf8_clean(const char *s, char *out, size_t n);
 ** newline. GQ_EIO naming path when it cannot be written. */
 int gq_io_dump_json(json_t *root, const char *path, gq_error *err);
 
+/* The same bytes as gq_io_dump_json, the values of root.analyses.<analysis>
+** with at least min_numbers numbers formatted on every thread (OpenMP) and
+** spliced in. */
+int gq_io_dump_json_split(json_t *root, const char *path, int min_numbers, gq_error *err);
+
 #endif

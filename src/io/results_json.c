@@ -15,6 +15,7 @@
 ** digits, so every double reads back bit for bit.
 */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -29,6 +30,9 @@
 #ifndef GQ_GIT_COMMIT
 #define GQ_GIT_COMMIT "unknown"
 #endif
+
+/* Values of at least this many numbers are formatted on the threads (gq_io_dump_json_split). */
+#define RJ_SPLIT_MIN 256
 
 /* Builder state: any failed allocation sets oom; the result is then dropped. */
 typedef struct jb {
@@ -429,7 +433,124 @@ int gq_io_write_results_json_req(const char *path, const gq_case *c, const gq_re
         json_decref(root);
         return gq_error_set(err, GQ_ENOMEM, path, 0, NULL, "out of memory building results.json");
     }
-    return gq_io_dump_json(root, path, err);
+    return gq_io_dump_json_split(root, path, RJ_SPLIT_MIN, err);
+}
+
+/* ---- the document on every thread. Formatting the analyses' numbers (17
+** digits each) is most of the cost of results.json, so the large values of
+** root.analyses.<analysis> are taken out of the tree, dumped each by itself on
+** the threads (OpenMP), and spliced in at the place of a placeholder string in
+** the dump of the rest, every line of them indented by the depth jansson
+** would indent it there: the bytes are those of one json_dumpf of the whole
+** tree. */
+#define RJ_FLAGS (JSON_INDENT(1) | JSON_REAL_PRECISION(17))
+enum { RJ_DEPTH = 3 };   /* root > analyses > <analysis> > <value>: one space per level */
+
+/* Numbers (array elements, counted to depth 2) in value v. */
+static size_t rj_size(json_t *v)
+{
+    size_t n = 0;
+    const char *key;
+    json_t *x;
+    json_object_foreach(v, key, x) {
+        if (!json_is_array(x)) continue;
+        for (size_t i = 0; i < json_array_size(x); i++) {
+            json_t *e = json_array_get(x, i);
+            n += json_is_array(e) ? json_array_size(e) : 1;
+        }
+    }
+    return n;
+}
+
+/* The dump of v as it reads at depth RJ_DEPTH of the document (malloc'ed). */
+static char *rj_dump_at_depth(json_t *v)
+{
+    char *t = json_dumps(v, RJ_FLAGS);
+    if (!t) return NULL;
+    size_t n = 0, nl = 0;
+    for (; t[n]; n++) nl += t[n] == '\n';
+    char *o = malloc(n + nl * RJ_DEPTH + 1), *w = o;
+    if (o)
+        for (size_t i = 0; i <= n; i++) {
+            *w++ = t[i];
+            if (t[i] == '\n') for (int d = 0; d < RJ_DEPTH; d++) *w++ = ' ';
+        }
+    free(t);
+    return o;
+}
+
+int gq_io_dump_json_split(json_t *root, const char *path, int min_numbers, gq_error *err)
+{
+    json_t *an = json_object_get(root, "analyses");
+    size_t nv = 0, cap = 0;
+    struct piece { json_t *parent, *v; const char *key; char *text, *token; } *pc = NULL;
+    int rc = GQ_OK;
+    const char *aname, *key;
+    json_t *a, *v;
+    if (json_is_object(an))
+        json_object_foreach(an, aname, a) {
+            if (!json_is_object(a)) continue;
+            json_object_foreach(a, key, v) {
+                if (!json_is_object(v) || rj_size(v) < (size_t)(min_numbers > 0 ? min_numbers : 1)) continue;
+                if (nv == cap) {
+                    struct piece *q = realloc(pc, (cap = cap ? 2 * cap : 16) * sizeof *pc);
+                    if (!q) { rc = GQ_ENOMEM; goto out; }
+                    pc = q;
+                }
+                pc[nv++] = (struct piece){a, v, key, NULL, NULL};
+            }
+        }
+    /* out of the tree (the dumps share nothing), a placeholder in their place */
+    for (size_t i = 0; i < nv && !rc; i++) {
+        char ph[48];
+        snprintf(ph, sizeof ph, "\001gq-split-%zu\001", i);
+        json_t *s = json_string(ph);
+        pc[i].token = s ? json_dumps(s, JSON_ENCODE_ANY) : NULL;   /* as it appears in the dump */
+        json_incref(pc[i].v);
+        if (!pc[i].token || json_object_set_new(pc[i].parent, pc[i].key, s)) rc = GQ_ENOMEM;
+        else s = NULL;
+        json_decref(s);
+    }
+    int bad = 0;
+#pragma omp parallel for schedule(dynamic, 1) reduction(|| : bad) if (nv > 1)
+    for (size_t i = 0; i < nv; i++)
+        if (!rc && !(pc[i].text = rj_dump_at_depth(pc[i].v))) bad = 1;
+    if (bad && !rc) rc = GQ_ENOMEM;
+    char *top = rc ? NULL : json_dumps(root, RJ_FLAGS);
+    if (!rc && !top) rc = GQ_ENOMEM;
+    if (!rc) {
+        char tmp[4200];
+        FILE *f = gq_io_open_tmp(path, tmp, sizeof tmp, err);
+        if (!f) { rc = err ? err->code : GQ_EIO; goto out_top; }
+        const char *at = top;
+        for (size_t i = 0; i < nv && !bad; i++) {
+            const char *hit = strstr(at, pc[i].token);
+            if (!hit) { bad = 1; break; }
+            fwrite(at, 1, (size_t)(hit - at), f);
+            fputs(pc[i].text, f);
+            at = hit + strlen(pc[i].token);
+        }
+        fputs(at, f);
+        fputc('\n', f);
+        if (bad || ferror(f)) {
+            gq_io_abort_tmp(f, tmp);
+            rc = gq_error_set(err, GQ_EIO, path, 0, NULL, "jansson could not write the document");
+        } else {
+            rc = gq_io_commit_tmp(f, tmp, path, err);
+        }
+    }
+out_top:
+    free(top);
+out:
+    for (size_t i = 0; i < nv; i++) {
+        json_decref(pc[i].v);
+        free(pc[i].text);
+        free(pc[i].token);
+    }
+    free(pc);
+    json_decref(root);
+    if (rc == GQ_ENOMEM) return gq_error_set(err, GQ_ENOMEM, path, 0, NULL, "out of memory writing results.json");
+    return rc;
 }
 
 int gq_io_dump_json(json_t *root, const char *path, gq_error *err)

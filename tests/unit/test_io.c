@@ -20,6 +20,7 @@
 #include "fixtures.h"
 #include "gq_io.h"
 #include "gq_modal.h"
+#include "../../src/io/io_internal.h"
 
 /* ---- helpers ------------------------------------------------------------ */
 
@@ -528,6 +529,66 @@ START_TEST(test_read_write_text)
 }
 END_TEST
 
+/* A document of the results.json shape: analyses of large and small values
+** (tables with nulls, vectors, text with characters JSON escapes). */
+static json_t *split_doc(void)
+{
+    json_t *root = json_object(), *an = json_object();
+    json_object_set_new(root, "schema", json_string("x/1"));
+    json_object_set_new(root, "run", json_pack("{s:f,s:[i,i]}", "total_time_s", 1.25, "t", 1, 2));
+    for (int a = 0; a < 3; a++) {
+        json_t *o = json_object();
+        for (int k = 0; k < 5; k++) {
+            json_t *v = json_object(), *d = json_array();
+            int nrow = k * 97 + a, ncol = 1 + k % 3;
+            json_object_set_new(v, "unit", json_string("m\t\"q\"\n"));
+            for (int i = 0; i < nrow; i++) {
+                json_t *row = json_array();
+                for (int j = 0; j < ncol; j++)
+                    json_array_append_new(row, (i + j) % 17 == 3 ? json_null() : json_real(sin(i * 0.37 + j) * 1e-7));
+                json_array_append_new(d, row);
+            }
+            json_object_set_new(v, k == 4 ? "value" : "data", d);
+            char key[16];
+            snprintf(key, sizeof key, "v%d", k);
+            json_object_set_new(o, key, v);
+        }
+        json_object_set_new(o, "text", json_pack("{s:s}", "value", "a\001b"));
+        char name[16];
+        snprintf(name, sizeof name, "an%d", a);
+        json_object_set_new(an, name, o);
+    }
+    json_object_set_new(root, "analyses", an);
+    json_object_set_new(root, "checks", json_pack("[{s:s},{s:n}]", "id", "c1", "v"));
+    return root;
+}
+
+/* The document dumped on the threads in pieces is the plain dump byte for
+** byte, whatever is split (nothing, the large values, every value). */
+START_TEST(test_dump_json_split_same_bytes)
+{
+    char *dir = make_tmpdir(), p0[256], p1[256];
+    gq_error err;
+    gq_error_clear(&err);
+    snprintf(p0, sizeof p0, "%s/plain.json", dir);
+    ck_assert_int_eq(gq_io_dump_json(split_doc(), p0, &err), GQ_OK);
+    size_t n0 = 0, n1 = 0;
+    char *t0 = gqt_slurp_must(p0, &n0);
+    ck_assert(n0 > 10000);
+    const int mins[] = {1, 200, 1000000};
+    for (int i = 0; i < 3; i++) {
+        snprintf(p1, sizeof p1, "%s/split%d.json", dir, i);
+        ck_assert_int_eq(gq_io_dump_json_split(split_doc(), p1, mins[i], &err), GQ_OK);
+        char *t1 = gqt_slurp_must(p1, &n1);
+        ck_assert_uint_eq(n0, n1);
+        ck_assert_msg(memcmp(t0, t1, n0) == 0, "split at %d differs from the plain dump", mins[i]);
+        free(t1);
+    }
+    free(t0);
+    rm_tree(dir);
+}
+END_TEST
+
 Suite *suite_io(void)
 {
     Suite *s = suite_create("io");
@@ -537,6 +598,7 @@ Suite *suite_io(void)
     tcase_add_test(tc, test_csv);
     tcase_add_test(tc, test_junit);
     tcase_add_test(tc, test_results_json_roundtrip);
+    tcase_add_test(tc, test_dump_json_split_same_bytes);
     tcase_add_test(tc, test_read_write_text);
     suite_add_tcase(s, tc);
     return s;
