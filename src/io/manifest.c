@@ -98,11 +98,27 @@ static int manifest_text(const char *dir, const char *exclude, char **out, size_
     size_t n = 0;
     FILE *f = open_memstream(&buf, &n);
     if (!f) { list_free(&l); return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); }
-    for (int i = 0; i < l.n; i++) {
+    /* the digests on every thread (each file by itself), written in order;
+    ** the first failing file (in that order) is the one reported */
+    char (*hx)[65] = calloc((size_t)(l.n > 0 ? l.n : 1), sizeof *hx);
+    int *frc = calloc((size_t)(l.n > 0 ? l.n : 1), sizeof *frc);
+    gq_error *ferr = calloc((size_t)(l.n > 0 ? l.n : 1), sizeof *ferr);
+    if (!hx || !frc || !ferr) rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
+#pragma omp parallel for schedule(dynamic, 4) if (!rc && l.n > 8)
+    for (int i = 0; i < (rc ? 0 : l.n); i++) {
         if (exclude && strcmp(l.p[i], exclude) == 0) continue;
-        char full[8192], hex[65];
+        char full[8192];
         snprintf(full, sizeof full, "%s/%s", dir, l.p[i]);
-        if ((rc = gq_io_sha256_file(full, hex, err)) != GQ_OK) break;
+        gq_error_clear(&ferr[i]);
+        frc[i] = gq_io_sha256_file(full, hx[i], &ferr[i]);
+    }
+    for (int i = 0; i < l.n && !rc; i++) {
+        if (exclude && strcmp(l.p[i], exclude) == 0) continue;
+        if ((rc = frc[i]) != GQ_OK) {
+            if (err) *err = ferr[i];
+            break;
+        }
+        const char *hex = hx[i];
         int esc = strpbrk(l.p[i], "\\\n") != NULL;
         fprintf(f, "%s%s  ", esc ? "\\" : "", hex);
         for (const char *c = l.p[i]; *c; c++) {
@@ -112,6 +128,9 @@ static int manifest_text(const char *dir, const char *exclude, char **out, size_
         }
         fputc('\n', f);
     }
+    free(hx);
+    free(frc);
+    free(ferr);
     list_free(&l);
     if (fclose(f) != 0 && !rc) rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
     if (rc) { free(buf); return rc; }
