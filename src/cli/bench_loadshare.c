@@ -99,7 +99,7 @@ int gq_bench_loadshare_file(FILE *out, const char *model_ini, const char *casedi
             for (int kind = 0; kind < 2; kind++)
                 for (int i = 0; i < c->stage[j].n_planets; i++)
                     if (fabs(o.pi[j][kind][i] - oa.pi[j][kind][i]) > dmax) dmax = fabs(o.pi[j][kind][i] - oa.pi[j][kind][i]);
-        fprintf(out, "  dynamic analysis        %8.3f s  (%.3f s CPU: Floquet bases at h and 2h on two threads, u_num, "
+        fprintf(out, "  dynamic analysis        %8.3f s  (%.3f s CPU: Floquet bases at h and 2h and one per further support reading, each on a thread, u_num, "
                 "reachable sets of every coefficient)  [target < 0.5 s CPU]\n", t_an, cpu_an);
         char v[64];
         snprintf(v, sizeof v, "%.3f s CPU, %.3f s wall", cpu_an, t_an);
