@@ -51,6 +51,11 @@ typedef struct gq_analysis {
 extern const gq_analysis *const gq_analyses[];
 extern const int gq_n_analyses;
 
+/* The order in which the pipeline starts the analyses (ord: gq_n_analyses
+** registry indices, each once): the longest first. They run concurrently and
+** their results are merged in registry order, so the order changes no result. */
+void gq_analysis_start_order(int *ord);
+
 /* Find by name; NULL if none. */
 const gq_analysis *gq_analysis_find(const char *name);
 

@@ -145,6 +145,24 @@ static const struct {
     { "montecarlo", K_MONTECARLO, NULL },
 };
 
+/* The analyses the pipeline starts first, in this order: the longest on the
+** flagship (the dynamic load sharing, then the sweep), so that neither starts
+** last behind the short ones (longest processing time first). */
+static const char *const START_FIRST[] = {"loadshare_dynamic", "sweep"};
+
+void gq_analysis_start_order(int *ord)
+{
+    int k = 0, nf = (int)(sizeof START_FIRST / sizeof START_FIRST[0]);
+    for (int f = 0; f < nf; f++)
+        for (int a = 0; a < gq_n_analyses; a++)
+            if (strcmp(gq_analyses[a]->name, START_FIRST[f]) == 0) ord[k++] = a;
+    for (int a = 0; a < gq_n_analyses; a++) {
+        int first = 0;
+        for (int f = 0; f < nf; f++) first |= strcmp(gq_analyses[a]->name, START_FIRST[f]) == 0;
+        if (!first) ord[k++] = a;
+    }
+}
+
 const gq_analysis *gq_analysis_find(const char *name)
 {
     for (int i = 0; i < gq_n_analyses; i++)

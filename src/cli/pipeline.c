@@ -349,10 +349,14 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
         snprintf(fig_dir, sizeof fig_dir, "%s/figures", staging);
         if (!o->no_output && omp_get_max_threads() > 1 && gq_pub_mkdir_p(fig_dir, NULL) == GQ_OK)
             fcache = gq_figcache_alloc();
+        int ord[NA];   /* the start order (gq_analysis_start_order: the longest first) */
+        if (na == gq_n_analyses) gq_analysis_start_order(ord);
+        else for (int a = 0; a < na; a++) ord[a] = a;
         #pragma omp parallel
         {
             #pragma omp for schedule(dynamic, 1) nowait
-            for (int a = 0; a < na; a++) {
+            for (int i = 0; i < na; i++) {
+                int a = ord[i];
                 if (!sel[a]) continue;
                 double ta = gq_wall_s();
                 arc[a] = gq_analyses[a]->run(c, m, cfg[a], priv[a], &aerr[a]);

@@ -444,6 +444,22 @@ START_TEST(diff_roundoff_is_no_change)
 }
 END_TEST
 
+/* The pipeline's start order is a permutation of the registry with the
+** longest analysis (the dynamic load sharing) first. */
+START_TEST(start_order_is_a_permutation)
+{
+    int ord[64], seen[64] = {0};
+    ck_assert_int_le(gq_n_analyses, 64);
+    gq_analysis_start_order(ord);
+    for (int i = 0; i < gq_n_analyses; i++) {
+        ck_assert_int_ge(ord[i], 0);
+        ck_assert_int_lt(ord[i], gq_n_analyses);
+        ck_assert_int_eq(seen[ord[i]]++, 0);
+    }
+    ck_assert_str_eq(gq_analyses[ord[0]]->name, "loadshare_dynamic");
+}
+END_TEST
+
 Suite *suite_trust(void)
 {
     Suite *s = suite_create("trust");
@@ -459,6 +475,7 @@ Suite *suite_trust(void)
     tcase_add_test(tc, duplicate_case_folder_names);
     tcase_add_test(tc, multi_case_broken_case_not_shown_old);
     tcase_add_test(tc, declared_patterns_are_families);
+    tcase_add_test(tc, start_order_is_a_permutation);
     suite_add_tcase(s, tc);
     TCase *td = tcase_create("diff");
     tcase_add_test(td, diff_roundoff_is_no_change);
