@@ -893,6 +893,22 @@ START_TEST(test_conditioned_reachable)
     ck_assert_double_eq_tol(vec(res, "loadshare_static.torque_admissible_Nm", 0), ta, 1e-9 * ta);
     ck_assert_double_eq_tol(vec(res, "loadshare_static.torque_admissible_Nm", 1), tb, 1e-9 * tb);
     ck_assert_double_le(vec(res, "loadshare_static.torque_admissible_outer_Nm", 0), ta);
+    /* the window the dynamic analysis conditions on: the same torques */
+    double tin[2], tout[2];
+    char adm[1200];
+    rc = gq_ls_static_torque_window(&c, m, &cfg, tin, tout, adm, sizeof adm, &err);
+    ck_assert_msg(rc == GQ_OK, "window: %s", err.msg);
+    ck_assert(tin[0] == vec(res, "loadshare_static.torque_admissible_Nm", 0) &&
+              tin[1] == vec(res, "loadshare_static.torque_admissible_Nm", 1));
+    ck_assert(tout[0] == vec(res, "loadshare_static.torque_admissible_outer_Nm", 0) &&
+              tout[1] == vec(res, "loadshare_static.torque_admissible_outer_Nm", 1));
+    ck_assert_ptr_nonnull(strstr(adm, "floating (s1_sun, s2_sun): not admissible"));
+    {
+        gq_ls_static_cfg none = cfg;
+        none.torque_target_stage = 0;   /* no calibration target: no window */
+        ck_assert_int_eq(gq_ls_static_torque_window(&c, m, &none, tin, tout, adm, sizeof adm, &err), GQ_OK);
+        ck_assert(isnan(tin[0]) && isnan(tout[1]));
+    }
     /* every admissible input inside the outer set */
     run r;
     cfg.supports.reading = GQ_LS_SUPPORTS_RIGID;

@@ -623,6 +623,103 @@ START_TEST(test_reachable_and_unum)
 }
 END_TEST
 
+/* The reachable sets conditioned on the one load calibration: the torques
+** are those of gq_ls_static_torque_window (the static conditioning, same
+** case), the searches' window inside the rigorous one and holding the case's
+** torque; the conditioned outer upper bounds inside the free ones (a
+** narrower torque window); the value at each end of the rigorous window,
+** at random phases, inside the conditioned outer bound. */
+START_TEST(test_reachable_conditioned)
+{
+    gq_case c;
+    gq_ls_dynamic_cfg cfg;
+    tv_case(&c, &cfg);
+    gq_model *m = build(&c);
+    cfg.intervals = 1;
+    cfg.interval_max_eval = 16;
+    cfg.estimate_unum = 0;
+    cfg.substeps = 6;
+    cfg.torque_range_Nm[0] = 30;   /* as test_reachable_and_unum: contact holds over it */
+    cfg.torque_range_Nm[1] = 80;
+    gq_error err;
+    gq_error_clear(&err);
+    gq_ini *ini = gq_ini_alloc("case/model.ini");
+    char tr[64];
+    snprintf(tr, sizeof tr, "%.17g, %.17g", cfg.torque_range_Nm[0], cfg.torque_range_Nm[1]);
+    gq_ini_add(ini, "loadshare", "torque_target", "cal_s1", 1, &err);
+    gq_ini_add(ini, "loadshare", "torque_target_stage", "1", 2, &err);
+    gq_ini_add(ini, "loadshare", "torque_target_precision", "1e-5", 3, &err);
+    gq_ini_add(ini, "loadshare", "torque_range_Nm", tr, 4, &err);
+    gq_ini_add(ini, "loadshare", "static_supports", "rigid", 5, &err);
+    int rc = gq_ls_static_cfg_parse(ini, &c, &cfg.st, &err);
+    ck_assert_msg(rc == GQ_OK, "parse: %s", err.msg);
+    cfg.st.errors = cfg.errors;
+    double tin[2], tout[2];
+    char adm[1200];
+    rc = gq_ls_static_torque_window(&c, m, &cfg.st, tin, tout, adm, sizeof adm, &err);
+    ck_assert_msg(rc == GQ_OK, "window: %s", err.msg);
+    double T0 = c.input_torque_Nm;
+    ck_assert_msg(tout[0] <= tin[0] && tin[0] <= T0 && T0 <= tin[1] && tin[1] <= tout[1],
+                  "windows [%g, %g] in [%g, %g], torque %g", tin[0], tin[1], tout[0], tout[1], T0);
+    ck_assert(tin[1] - tin[0] < cfg.torque_range_Nm[1] - cfg.torque_range_Nm[0]);
+    gq_results *res = gq_results_alloc(), *rf = gq_results_alloc();
+    rc = gq_analysis_loadshare_dynamic.run(&c, m, &cfg, res, &err);
+    ck_assert_msg(rc == GQ_OK, "run: %s", err.msg);
+    double w[2], wo[2];
+    res_pair(res, "loadshare_dynamic.torque_window_Nm", w);
+    res_pair(res, "loadshare_dynamic.torque_window_outer_Nm", wo);
+    ck_assert(w[0] == tin[0] && w[1] == tin[1] && wo[0] == tout[0] && wo[1] == tout[1]);
+    ck_assert_ptr_nonnull(gq_results_get(res, "loadshare_dynamic.reachable_condition"));
+    gq_ls_dynamic_cfg free_ = cfg;
+    free_.st.torque_target_stage = 0;   /* the free set: every torque of the range */
+    rc = gq_analysis_loadshare_dynamic.run(&c, m, &free_, rf, &err);
+    ck_assert_msg(rc == GQ_OK, "run: %s", err.msg);
+    ck_assert_ptr_null(gq_results_get(rf, "loadshare_dynamic.torque_window_Nm"));
+    static const char *const q[] = {"s1_max", "s1_sun_pi_1", "s1_ring_pi_3", NULL};
+    double out[3][2];
+    for (int a = 0; q[a]; a++) {
+        char k[96];
+        double in[2], of[2];
+        snprintf(k, sizeof k, "loadshare_dynamic.%s_reachable", q[a]);
+        res_pair(res, k, in);
+        snprintf(k, sizeof k, "loadshare_dynamic.%s_reachable_outer", q[a]);
+        res_pair(res, k, out[a]);
+        res_pair(rf, k, of);
+        ck_assert(out[a][0] <= in[0] && in[1] <= out[a][1]);
+        ck_assert_msg(out[a][1] <= of[1], "%s: conditioned upper bound %.9g above the free one %.9g", q[a],
+                      out[a][1], of[1]);
+        if (tout[0] > cfg.torque_range_Nm[0])   /* a larger smallest torque: smaller errors' share */
+            ck_assert_msg(out[a][1] < of[1], "%s: a narrower torque window must lower the upper bound", q[a]);
+    }
+    gq_results_free(res);
+    gq_results_free(rf);
+    unsigned long long x = 0x2545F4914F6CDD1Dull;
+    for (int e = 0; e < 2; e++) {   /* the rigorous window's ends, random phases */
+        gq_ls_dynamic_cfg ck = cfg;
+        ck.intervals = 0;
+        gq_err_source src[GQ_ERR_MAX_SOURCES];
+        int ns = gq_errors_sources(&ck.errors, src);
+        double phi[GQ_ERR_MAX_SOURCES];
+        for (int s = 0; s < ns; s++) {
+            x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+            phi[s] = 2 * GQ_PI * (double)(x >> 11) / 9007199254740992.0;
+        }
+        gq_errors_set_phases(&ck.errors, src, ns, phi);
+        gq_case cc = c;
+        cc.input_torque_Nm = tout[e];
+        gq_ls_dynamic_out o;
+        run(&cc, m, &ck, &o);
+        double qv[3] = {o.pi_max[0], o.pi[0][0][0], o.pi[0][1][2]};
+        for (int a = 0; a < 3; a++)
+            ck_assert_msg(out[a][0] - 1e-9 <= qv[a] && qv[a] <= out[a][1] + 1e-9, "%s = %.9g outside [%.9g, %.9g]",
+                          q[a], qv[a], out[a][0], out[a][1]);
+        gq_ls_dynamic_out_clear(&o);
+    }
+    gq_ini_free(ini);
+    gq_model_free(m);
+}
+END_TEST
+
 /* ----------------------------------------- support readings of the model class */
 
 /* Every central member's lateral bearings at kbar +/- a dk (the ISOTROPIC
@@ -956,6 +1053,7 @@ Suite *suite_lsdyn(void)
     tcase_add_test(tc, test_floquet_vs_arkode);
     tcase_add_test(tc, test_superposition);
     tcase_add_test(tc, test_reachable_and_unum);
+    tcase_add_test(tc, test_reachable_conditioned);
     tcase_add_test(tc, test_threaded_bases_bit_identical);
     tcase_add_test(tc, test_long_step_order);
     suite_add_tcase(s, tc);
