@@ -1097,7 +1097,7 @@ static int fig_reachable_dynamic(figctx *x)
     sr.marker_size_pt = 7;
     double co[MAXQ];
     for (int i = 0; i < n; i++) co[i] = 0.5 * (olo[i] + ohi[i]);
-    int rc = gq_plot_errorbars(p, n, xs, co, olo, ohi, "rigorous outer bound (left)", &so);
+    int rc = gq_plot_errorbars(p, n, xs, co, olo, ohi, "hull of the rigorous outer bounds (left)", &so);
     static const int color[MAXR] = {0, 4, 5, 6};
     for (int r = 0; r < nbar && !rc; r++) {
         if (nb[r] == 0) continue;
@@ -1122,17 +1122,20 @@ static int fig_reachable_dynamic(figctx *x)
     if (rc) { gq_plot_free(p); return gq_error_set(x->err, rc, NULL, 0, NULL, "dynamic reachable figure"); }
     char full[1200];
     if (nrd > 1)
-        gq_sfmt(full, sizeof full, "Dynamic load sharing over the model class (every phase, the torque range of "
-                "[loadshare], the support readings of dynamic_reachable_supports: model = the case's bearings, "
-                "isotropic = k_x = k_y = their mean, anisoNN = NN %% of the x/y difference kept): per reading a bar "
-                "of the range its admissible inputs reach, its own rigorous outer bound as open triangles at "
-                "its ends, left the rigorous outer bound of their union. Paper inside a reading's bar: reached "
-                "by that reading's inputs; outside a reading's triangles: reached by none of its inputs; outside "
-                "the outer bar: reached by no input; otherwise undecided. x runs stage by stage: the stage's coefficient, then its sun meshes "
+        gq_sfmt(full, sizeof full, "Dynamic load sharing over the model class (every phase, the admissible "
+                "torques: those of the inputs that reproduce the load calibration when the case declares one, "
+                "else the torque range of [loadshare]; the support readings of dynamic_reachable_supports: "
+                "model = the case's bearings, isotropic = k_x = k_y = their mean, anisoNN = NN %% of the x/y "
+                "difference kept): per reading a bar of the range its admissible inputs reach, its own rigorous "
+                "outer bound as open triangles at its ends, left the hull of the readings' rigorous outer bounds "
+                "(their union can have gaps). Paper inside a reading's bar: reached by that reading's inputs; "
+                "outside every reading's triangles: reached by no input, even inside the hull; otherwise "
+                "undecided. x runs stage by stage: the stage's coefficient, then its sun meshes "
                 "and its ring meshes planet by planet (values: the check table, and this figure's CSV).");
     else
-        gq_sfmt(full, sizeof full, "Dynamic load sharing over the model class (every phase, the torque range of "
-                "[loadshare], supports as in the model): inner bar the range admissible inputs reach, outer "
+        gq_sfmt(full, sizeof full, "Dynamic load sharing over the model class (every phase, the admissible "
+                "torques: those of the inputs that reproduce the load calibration when the case declares one, "
+                "else the torque range of [loadshare]; supports as in the model): inner bar the range admissible inputs reach, outer "
                 "(left) bar the rigorous bound. Paper outside the outer bar: reached by no input; between the "
                 "bars: undecided. x runs stage by stage: the stage's coefficient, then its sun meshes and its "
                 "ring meshes planet by planet (values: the check table, and this figure's CSV).");
