@@ -1704,9 +1704,8 @@ static int dyn_search(const gq_model *m, const gq_ls_dynamic_out *o, const ls_ba
     int have_ct = ct == NULL;   /* NULL: no certificate wanted */
     int nsrc = b->nsrc;
     if (!have_ct && s_cert[1] != s_hi) {   /* the certificate over a wider range than the search's */
-        dyn_eval v;
+        dyn_eval v;   /* only its candidates and packed basis: no evaluation */
         memset(&v, 0, sizeof v);
-        v.lo = lo; v.hi = hi; v.arg_lo = alo; v.arg_hi = ahi; v.nsrc = nsrc;
         int bad = dyn_eval_init(&v, m, o, b, Rt, j, s_cert[1]) || dyn_cert_build(&v, s_cert[0], s_cert[1], ct);
         dyn_eval_free(&v);
         if (bad) return GQ_ENOMEM;

@@ -64,6 +64,12 @@ static int lateral_bearing(const gq_model *m, const gq_spring *sp)
     return 1;
 }
 
+/* 1 when reading sup is the case's static one (its gq_ls_static is the analysis' own). */
+static int st_is_case_reading(const gq_ls_static_cfg *cfg, const gq_ls_supports *sup)
+{
+    return sup->reading == cfg->supports.reading && sup->floating == cfg->supports.floating;
+}
+
 static const char *const MEMBER_WORD[4] = {"sun", "planet", "ring", "carrier"};
 
 int gq_ls_supports_parse(gq_ini *ini, const gq_case *c, const char *section,
@@ -1340,9 +1346,7 @@ int gq_ls_static_cfg_parse(gq_ini *ini, const gq_case *c, gq_ls_static_cfg *cfg,
     }
     int has = 0;   /* the static reading is always in the model class */
     for (int a = 0; a < cfg->n_reach_supports; a++)
-        if (cfg->reach_supports[a].reading == cfg->supports.reading &&
-            cfg->reach_supports[a].floating == cfg->supports.floating)
-            has = 1;
+        if (st_is_case_reading(cfg, &cfg->reach_supports[a])) has = 1;
     if (!has) {
         if (cfg->n_reach_supports >= 4)
             return gq_error_set(err, GQ_EINPUT, ini->path, en ? en->line : 0,
@@ -1422,6 +1426,22 @@ typedef struct st_sets {
     double tin[2], tout[2];                            /* admissible torques, inner and outer */
     char adm[1200];                                    /* the readings' admissibility */
 } st_sets;
+
+/* The torque range of the model class: torque_range, or the case's torque t0 when none is given. */
+static void st_torque_range(const gq_ls_static_cfg *cfg, double t0, double *tmin, double *tmax)
+{
+    *tmin = cfg->torque_range_Nm[0];
+    *tmax = cfg->torque_range_Nm[1];
+    if (!(*tmin > 0) || !(*tmax >= *tmin)) *tmin = *tmax = t0;   /* no range given */
+}
+
+/* The support readings of the model class (reachable_supports; the case's
+** static reading, *only, when none): their count, the array in *reads. */
+static int st_readings(const gq_ls_static_cfg *cfg, const gq_ls_supports *only, const gq_ls_supports **reads)
+{
+    *reads = cfg->n_reach_supports > 0 ? cfg->reach_supports : only;
+    return cfg->n_reach_supports > 0 ? cfg->n_reach_supports : 1;
+}
 
 /* The target band: stage t's coefficient at the case's inputs (the torque
 ** was fitted to the target) +- torque_target_precision, as an excess band
@@ -1577,13 +1597,11 @@ static int st_intervals(const gq_case *c, const gq_model *m, const gq_ls_static 
 {
     int ns = m->n_stages, t = cfg->torque_target_stage - 1, rc = GQ_OK;
     if (t >= ns) t = -1;
-    double t0 = fabs(c->input_torque_Nm), tmin = cfg->torque_range_Nm[0],
-           tmax = cfg->torque_range_Nm[1];
-    if (!(tmin > 0) || !(tmax >= tmin)) tmin = tmax = t0;   /* no range given */
+    double t0 = fabs(c->input_torque_Nm), tmin, tmax;
+    st_torque_range(cfg, t0, &tmin, &tmax);
     gq_ls_supports only = cfg->supports;
-    int nread = cfg->n_reach_supports;
-    const gq_ls_supports *reads = nread > 0 ? cfg->reach_supports : &only;
-    if (nread <= 0) nread = 1;
+    const gq_ls_supports *reads;
+    int nread = st_readings(cfg, &only, &reads);
     gq_ls_interval *iv = gq_calloc((size_t)ns, sizeof *iv);
     st_sets *z = gq_calloc(1, sizeof *z);
     if (!iv || !z) {
@@ -1601,7 +1619,7 @@ static int st_intervals(const gq_case *c, const gq_model *m, const gq_ls_static 
     if (t >= 0) rc = st_target_band(c, m, s, k, cfg, t, z, err);
     for (int r = 0; r < nread && !rc; r++) {
         const gq_ls_supports *sup = &reads[r];
-        int is_static = sup->reading == cfg->supports.reading && sup->floating == cfg->supports.floating;
+        int is_static = st_is_case_reading(cfg, sup);
         const gq_ls_static *sr = s;
         gq_ls_static *own = NULL;
         if (!is_static) {
@@ -1698,14 +1716,13 @@ int gq_ls_static_torque_window(const gq_case *c, const gq_model *m, const gq_ls_
     tin[0] = tin[1] = tout[0] = tout[1] = NAN;
     if (adm && nadm) adm[0] = 0;
     if (t < 0 || t >= m->n_stages || !(fabs(c->input_torque_Nm) > 0)) return GQ_OK;
-    double t0 = fabs(c->input_torque_Nm), tmin = cfg->torque_range_Nm[0], tmax = cfg->torque_range_Nm[1];
-    if (!(tmin > 0) || !(tmax >= tmin)) tmin = tmax = t0;
+    double tmin, tmax;
+    st_torque_range(cfg, fabs(c->input_torque_Nm), &tmin, &tmax);
     gq_kinematics k;
     if ((rc = gq_kinematics_from_case(c, m, &k, err))) return rc;
     gq_ls_supports only = cfg->supports;
-    int nread = cfg->n_reach_supports;
-    const gq_ls_supports *reads = nread > 0 ? cfg->reach_supports : &only;
-    if (nread <= 0) nread = 1;
+    const gq_ls_supports *reads;
+    int nread = st_readings(cfg, &only, &reads);
     gq_ls_interval *iv = gq_calloc((size_t)m->n_stages, sizeof *iv);
     st_sets *z = gq_calloc(1, sizeof *z);
     gq_ls_static *s = NULL;
@@ -1720,7 +1737,7 @@ int gq_ls_static_torque_window(const gq_case *c, const gq_model *m, const gq_ls_
     for (int r = 0; r < nread && !rc; r++) {
         gq_ls_static *own = NULL;
         const gq_ls_static *sr = s;
-        if (reads[r].reading != cfg->supports.reading || reads[r].floating != cfg->supports.floating) {
+        if (!st_is_case_reading(cfg, &reads[r])) {
             if ((rc = gq_ls_static_alloc(c, m, &reads[r], &own, err))) break;
             sr = own;
         }
