@@ -1025,6 +1025,21 @@ static int toc_entries(const gq_doc *d)
 #define TOC_LEAD 14.5
 #define TOC_PER_PAGE ((int)((TOP - MB - 60) / TOC_LEAD))
 
+/* Cut line (in place) at a word boundary so that it and a trailing "..." fit
+** in maxw at font f, size sz; a line that fits is left as it is. */
+static void fit_line(HPDF_Font f, double sz, char *line, double maxw)
+{
+    size_t n = strlen(line);
+    if (text_width(f, sz, line, n) <= maxw) return;
+    double ew = text_width(f, sz, "...", 3);
+    while (n > 0) {
+        while (n > 0 && line[n - 1] != ' ') n--;   /* back to the previous space */
+        while (n > 0 && line[n - 1] == ' ') n--;
+        if (n == 0 || text_width(f, sz, line, n) + ew <= maxw) break;
+    }
+    memcpy(line + n, "...", 4);
+}
+
 static void draw_toc(lay *L)
 {
     if (L->toc_n <= 0) return;
@@ -1053,8 +1068,9 @@ static void draw_toc(lay *L)
             char line[260], pno[16];
             gq_sfmt(line, sizeof line, "%s%s%s", h->num, h->num[0] ? "  " : "", h->text);
             gq_sfmt(pno, sizeof pno, "%d", h->page + 1);
-            draw_text(L, f, sz, x, y - sz, line);
             double pw = text_width(f, sz, pno, strlen(pno));
+            fit_line(f, sz, line, ML + TW - pw - 12 - x);   /* a long title must not run over its page number */
+            draw_text(L, f, sz, x, y - sz, line);
             draw_text(L, f, sz, ML + TW - pw, y - sz, pno);
             /* dotted leader */
             double lw = text_width(f, sz, line, strlen(line));
