@@ -86,6 +86,7 @@ typedef struct gq_lti {
     int chunk;
     int nsel;           /* outputs per step (n, or the selection of gq_lti_select) */
     double *phisel;     /* nsel x n rows of phi for the selected outputs, or NULL */
+    struct lti_pack *pack; /* the outputs' rows of phi packed for the product (lti.c) */
 } gq_lti;
 
 /* Eigen-solve (K - w^2 M) phi = 0 (LAPACKE dsygvd), damping per mode from d,

@@ -57,11 +57,12 @@ int gq_sweep_profile_init(gq_sweep_profile *p, gq_error *err);
 ** receives da/dt in m/s^3. */
 double gq_sweep_accel_seg(const gq_sweep_profile *p, int seg, double t_s, double *da);
 
-/* a(t) of segment seg at m times t_s[] into a[] (no derivative), several at
-** once with glibc's vector sin, cos and expm1 where the CPU has AVX2 or
-** AVX-512: the same formulas, equal to gq_sweep_accel_seg within the
-** rounding of the phase (the ARKODE path evaluates a step's stage times so). */
-void gq_sweep_accel_seg_batch(const gq_sweep_profile *p, int seg, int m, const double *t_s, double *a);
+/* a(t) of segment seg at m times t_s[] into a[] and, when da is not NULL,
+** da/dt into da[], several at once with glibc's vector sin, cos and expm1
+** where the CPU has AVX2 or AVX-512: the same formulas, equal to
+** gq_sweep_accel_seg within the rounding of the phase (the ARKODE path
+** evaluates a step's stage times so, the LTI path its grid times). */
+void gq_sweep_accel_seg_batch(const gq_sweep_profile *p, int seg, int m, const double *t_s, double *a, double *da);
 
 /* Base acceleration at t with segment lookup (0 outside [0, t_end)). */
 double gq_sweep_accel(const gq_sweep_profile *p, double t_s, double *da);

@@ -18,13 +18,14 @@
 ** Nothing is truncated or approximated except the load between samples:
 ** stability and phase are exact for any h.
 **
-** Physical outputs are formed chunk by chunk with one BLAS dgemm.
+** Physical outputs are formed chunk by chunk by a packed product of the
+** output rows of phi (lti_pack below), not a dense dgemm.
 */
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include <cblas.h>
 #include <lapacke.h>
 
 #include "gq_hot.h"
@@ -146,6 +147,129 @@ static void load_resp(double w2, double c, double h, const gl_rule *gl, double w
     }
 }
 
+/* ---- the mode-to-physical product --------------------------------------- */
+/*
+** X = P Q for the ns x n output rows P of phi (all of phi, or the selection
+** of gq_lti_select) and a chunk of modal states Q (n x nc), instead of a
+** dense dgemm. P's rows are cut into granules of LTI_G = 8 rows (the last
+** padded with zero rows); a granule keeps only the modes with a non-zero
+** entry in it, each as a dense 8-row column. Entries of phi below
+** LTI_ZERO_EPS n eps times the largest entry of their mode are set to zero:
+** dsygvd's backward error is of order n eps of the mode, so they are the
+** eigensolver's round-off where a mode has no motion (in the flagship: one
+** stage's lateral modes in the other stage's coordinates, the rotational
+** modes in the central members' lateral coordinates; 396 of the 1296 entries,
+** the largest 1.3e-13 of its mode, while the smallest entry kept is 1e-11).
+** LTI_KB steps share each granule column, their sums held in vector
+** registers and swept mode by mode in ascending order: every output is one
+** chain over its non-zero modes in that order (a zero a granule carries adds
+** an exact +-0), so a coordinate has the same bits whatever rows are output
+** with it, and the clones (AVX-512, AVX2, default) give the same bits.
+*/
+#define LTI_G 8         /* rows per granule: one AVX-512 vector */
+#define LTI_KB 8        /* steps per pass over a granule's modes */
+#define LTI_ZERO_EPS 32 /* round-off zeros: below 32 n eps of the mode's largest entry */
+
+typedef double lti_v8 __attribute__((vector_size(8 * LTI_G)));
+
+struct lti_pack {
+    int n, ns, ngran;
+    int *nm;     /* modes kept per granule */
+    int *mode;   /* ngran x n: each granule's kept modes, ascending */
+    double *val; /* ngran x n x LTI_G: each granule's kept modes' 8 rows (64-byte aligned) */
+};
+
+static void lti_pack_free(struct lti_pack *pk)
+{
+    if (!pk) return;
+    free(pk->nm);
+    free(pk->mode);
+    free(pk->val);
+    free(pk);
+}
+
+/* Pack the ns x n rows P (leading dimension ns) of the n x n phi. NULL: out of memory. */
+static struct lti_pack *lti_pack_build(int n, int ns, const double *P, const double *phi)
+{
+    struct lti_pack *pk = gq_calloc(1, sizeof *pk);
+    if (!pk) return NULL;
+    pk->n = n;
+    pk->ns = ns;
+    pk->ngran = (ns + LTI_G - 1) / LTI_G;
+    size_t nv = (size_t)pk->ngran * (size_t)n * LTI_G;
+    void *v = NULL;
+    pk->nm = calloc((size_t)pk->ngran, sizeof *pk->nm);
+    pk->mode = calloc((size_t)pk->ngran * (size_t)n, sizeof *pk->mode);
+    double *cmax = calloc((size_t)n, sizeof *cmax);
+    if (posix_memalign(&v, 64, nv * sizeof(double))) v = NULL;
+    pk->val = v;
+    if (!pk->nm || !pk->mode || !pk->val || !cmax) {
+        free(cmax);
+        lti_pack_free(pk);
+        return NULL;
+    }
+    memset(pk->val, 0, nv * sizeof(double));
+    for (int m = 0; m < n; m++)
+        for (int i = 0; i < n; i++) {
+            double a = fabs(phi[i + (size_t)m * n]);
+            cmax[m] = a > cmax[m] ? a : cmax[m];
+        }
+    for (int g = 0; g < pk->ngran; g++) {
+        int r0 = g * LTI_G, nr = ns - r0 < LTI_G ? ns - r0 : LTI_G;
+        for (int m = 0; m < n; m++) {
+            const double tol = LTI_ZERO_EPS * n * DBL_EPSILON * cmax[m];
+            double col[LTI_G] = { 0 };
+            int any = 0;
+            for (int r = 0; r < nr; r++) {
+                double a = P[r0 + r + (size_t)m * ns];
+                col[r] = fabs(a) > tol ? a : 0.0;
+                any |= col[r] != 0.0;
+            }
+            if (!any) continue;
+            int j = pk->nm[g]++;
+            pk->mode[(size_t)g * n + j] = m;
+            memcpy(pk->val + ((size_t)g * n + j) * LTI_G, col, sizeof col);
+        }
+    }
+    free(cmax);
+    return pk;
+}
+
+/* X (ns x nc, column-major) = P Q for the chunk Q (n x nc) */
+GQ_HOT static void lti_product(const struct lti_pack *pk, int nc, const double *restrict Q, double *restrict X)
+{
+    const int n = pk->n, ns = pk->ns;
+    for (int g = 0; g < pk->ngran; g++) {
+        const int nm = pk->nm[g], r0 = g * LTI_G, nr = ns - r0 < LTI_G ? ns - r0 : LTI_G;
+        const int *restrict md = pk->mode + (size_t)g * n;
+        const lti_v8 *restrict P = (const lti_v8 *)__builtin_assume_aligned(pk->val + (size_t)g * n * LTI_G, 64);
+        int k = 0;
+        for (; k + LTI_KB <= nc; k += LTI_KB) {
+            lti_v8 acc[LTI_KB];
+            const double *restrict q = Q + (size_t)k * n;
+            _Pragma("GCC unroll 8") for (int t = 0; t < LTI_KB; t++) acc[t] = (lti_v8){ 0 };
+            for (int j = 0; j < nm; j++) {
+                const lti_v8 p = P[j];
+                const int m = md[j];
+                _Pragma("GCC unroll 8") for (int t = 0; t < LTI_KB; t++) acc[t] += p * q[(size_t)t * n + m];
+            }
+            for (int t = 0; t < LTI_KB; t++) {
+                double *x = X + (size_t)(k + t) * ns + r0;
+                if (nr == LTI_G) memcpy(x, &acc[t], sizeof acc[t]);
+                else
+                    for (int r = 0; r < nr; r++) x[r] = acc[t][r];
+            }
+        }
+        for (; k < nc; k++) {
+            lti_v8 acc = { 0 };
+            const double *restrict q = Q + (size_t)k * n;
+            for (int j = 0; j < nm; j++) acc += P[j] * q[md[j]];
+            double *x = X + (size_t)k * ns + r0;
+            for (int r = 0; r < nr; r++) x[r] = acc[r];
+        }
+    }
+}
+
 void gq_lti_free(gq_lti *s)
 {
     if (!s) return;
@@ -159,6 +283,7 @@ void gq_lti_free(gq_lti *s)
     free(s->Qb);
     free(s->Qdb);
     free(s->phisel);
+    lti_pack_free(s->pack);
     free(s);
 }
 
@@ -225,6 +350,11 @@ gq_lti *gq_lti_alloc(int n, const double *M, const double *K, const gq_damping *
             g += s->phi[j + (size_t)k * n] * mr;
         }
         s->gamma[k] = g;
+    }
+    if (!(s->pack = lti_pack_build(n, n, s->phi, s->phi))) {
+        gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "gq_lti_alloc: out of memory");
+        gq_lti_free(s);
+        return NULL;
     }
     return s;
 }
@@ -294,21 +424,29 @@ int gq_lti_reset(gq_lti *s, const double *x0, const double *v0, gq_error *err)
 
 int gq_lti_select(gq_lti *s, int nsel, const int *idx, gq_error *err)
 {
-    free(s->phisel);
-    s->phisel = NULL;
-    s->nsel = s->n;
-    if (nsel <= 0 || !idx) return GQ_OK;
     int n = s->n;
-    s->phisel = malloc((size_t)nsel * (size_t)n * sizeof(double));
-    if (!s->phisel) return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "gq_lti_select: out of memory");
-    for (int k = 0; k < nsel; k++) {
-        if (idx[k] < 0 || idx[k] >= n) {
-            free(s->phisel);
-            s->phisel = NULL;
-            return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "gq_lti_select: index %d out of range", idx[k]);
+    double *ps = NULL;
+    if (nsel > 0 && idx) {
+        ps = malloc((size_t)nsel * (size_t)n * sizeof(double));
+        if (!ps) return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "gq_lti_select: out of memory");
+        for (int k = 0; k < nsel; k++) {
+            if (idx[k] < 0 || idx[k] >= n) {
+                free(ps);
+                return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "gq_lti_select: index %d out of range", idx[k]);
+            }
+            for (int m = 0; m < n; m++) ps[k + (size_t)m * nsel] = s->phi[idx[k] + (size_t)m * n];
         }
-        for (int m = 0; m < n; m++) s->phisel[k + (size_t)m * nsel] = s->phi[idx[k] + (size_t)m * n];
+    } else
+        nsel = n;
+    struct lti_pack *pk = lti_pack_build(n, nsel, ps ? ps : s->phi, s->phi);
+    if (!pk) {
+        free(ps);
+        return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "gq_lti_select: out of memory");
     }
+    free(s->phisel);
+    lti_pack_free(s->pack);
+    s->phisel = ps;
+    s->pack = pk;
     s->nsel = nsel;
     return GQ_OK;
 }
@@ -360,12 +498,8 @@ int gq_lti_run(gq_lti *s, int nsteps, const double *a, const double *da, double 
             }
         }
         const int ns = s->nsel;
-        const double *P = s->phisel ? s->phisel : s->phi;
-        cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, ns, nc, n, 1.0, P, ns, s->Qb,
-                    n, 0.0, X + (size_t)k0 * ns, ns);
-        if (V)
-            cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, ns, nc, n, 1.0, P, ns,
-                        s->Qdb, n, 0.0, V + (size_t)k0 * ns, ns);
+        lti_product(s->pack, nc, s->Qb, X + (size_t)k0 * ns);
+        if (V) lti_product(s->pack, nc, s->Qdb, V + (size_t)k0 * ns);
     }
     return GQ_OK;
 }

@@ -92,7 +92,7 @@ double gq_sweep_accel_seg(const gq_sweep_profile *p, int seg, double t, double *
     return a;
 }
 
-/* ---- a(t) at up to 8 times at once ---------------------------------------- */
+/* ---- a(t) and da/dt at up to 8 times at once ----------------------------- */
 /*
 ** The same formulas as gq_sweep_accel_seg, with sin, cos and expm1 from
 ** glibc's vector math library (libmvec, part of libc6 and linked through
@@ -157,13 +157,13 @@ static void mv_apply(int fn, const double *x, double *y)
     }
 }
 
-void gq_sweep_accel_seg_batch(const gq_sweep_profile *p, int seg, int m, const double *t_s, double *a)
+void gq_sweep_accel_seg_batch(const gq_sweep_profile *p, int seg, int m, const double *t_s, double *a, double *da)
 {
     const double k = kappa(p), w0 = 2.0 * GQ_PI * p->f_low_hz, L = p->seg_level[seg];
     const int disp = p->seg_kind[seg] != GQ_SWEEP_ACCEL, paper = p->phase == GQ_SWEEP_PHASE_PAPER;
     for (int k0 = 0; k0 < m; k0 += 8) {
         int mm = m - k0 < 8 ? m - k0 : 8;
-        double x[8], em[8], ph0[8], ph1[8], ph2[8], sn[8], cs[8];
+        double x[8], em[8], ph0[8], ph1[8], ph2[8], ph3[8], sn[8], cs[8];
         for (int q = 0; q < 8; q++) x[q] = k * t_s[k0 + (q < mm ? q : 0)];
         mv_apply(MV_EXPM1, x, em);
         for (int q = 0; q < 8; q++) {
@@ -172,16 +172,22 @@ void gq_sweep_accel_seg_batch(const gq_sweep_profile *p, int seg, int m, const d
                 ph0[q] = w * t;
                 ph1[q] = w * (1.0 + k * t);
                 ph2[q] = w * k * (2.0 + k * t);
+                ph3[q] = w * k * k * (3.0 + k * t);
             } else {
                 ph0[q] = w0 * em[q] / k;
                 ph1[q] = w;
                 ph2[q] = w * k;
+                ph3[q] = w * k * k;
             }
         }
         mv_apply(MV_SIN, ph0, sn);
-        if (disp) mv_apply(MV_COS, ph0, cs);
+        if (disp || da) mv_apply(MV_COS, ph0, cs);
         for (int q = 0; q < mm; q++)
             a[k0 + q] = disp ? L * (ph2[q] * cs[q] - ph1[q] * ph1[q] * sn[q]) : L * sn[q];
+        if (da)
+            for (int q = 0; q < mm; q++)
+                da[k0 + q] = disp ? L * ((ph3[q] - ph1[q] * ph1[q] * ph1[q]) * cs[q] - 3.0 * ph1[q] * ph2[q] * sn[q])
+                                  : L * ph1[q] * cs[q];
     }
 }
 
@@ -467,11 +473,18 @@ static double grid_t(const gq_sweep_block *b, int k)
     return k == b->nsteps ? b->t1_s : b->t0_s + k * b->h_s;
 }
 
-/* LTI over steps k0 .. k0 + nc of block b (step planned): samples into X, V. */
+/* LTI over steps k0 .. k0 + nc of block b (step planned): samples into X, V;
+** a and da (nc + 1 each) receive the load at the grid times, evaluated
+** several at once (gq_sweep_accel_seg_batch). */
 static int lti_chunk(const gq_sweep_profile *p, const gq_sweep_block *b, int k0, int nc, gq_lti *s,
                      double *a, double *da, double *X, double *V, gq_error *err)
 {
-    for (int k = 0; k <= nc; k++) a[k] = gq_sweep_accel_seg(p, b->seg, grid_t(b, k0 + k), &da[k]);
+    double t[64];
+    for (int k1 = 0; k1 <= nc; k1 += 64) {
+        int m = nc + 1 - k1 < 64 ? nc + 1 - k1 : 64;
+        for (int k = 0; k < m; k++) t[k] = grid_t(b, k0 + k1 + k);
+        gq_sweep_accel_seg_batch(p, b->seg, m, t, a + k1, da + k1);
+    }
     return gq_lti_run(s, nc, a, da, X, V, err);
 }
 
@@ -772,7 +785,7 @@ static double ark_accel(ark_user *u, double t)
                 for (int k = 0; k < m; k++) dup |= u->st_t[k] == ti;
                 if (!dup) u->st_t[m++] = ti;
             }
-            gq_sweep_accel_seg_batch(u->p, u->seg, m, u->st_t, u->st_a);
+            gq_sweep_accel_seg_batch(u->p, u->seg, m, u->st_t, u->st_a, NULL);
             u->st_n = m;
             u->tn = tn;
             u->tn_next = tn + h;

@@ -175,6 +175,83 @@ START_TEST(test_lti_sdof_harmonic)
 }
 END_TEST
 
+/* The packed mode-to-physical product of gq_lti_run against the plain sum
+** phi q over every mode, on two uncoupled chains of 7 and 6 masses whose
+** coordinates alternate (13 DOF: a whole granule of 8 rows and a partial
+** one; each mode moves one chain only, so phi has a zero block of
+** eigensolver round-off, which the product drops). 203 steps (not a
+** multiple of the 8 steps a pass shares) from a non-zero state. The
+** outputs agree to rounding of the full sum; a selection of rows (9: a
+** whole granule and one row, in another order) gives the same bits for each
+** row as the full product. */
+START_TEST(test_lti_product_dense)
+{
+    enum { N = 13, NS = 203 };
+    double M[N * N] = { 0 }, K[N * N] = { 0 }, r[N], x0[N], v0[N];
+    for (int i = 0; i < N; i++) {
+        M[i + N * i] = 1.0 + 0.1 * i;
+        r[i] = 1.0;
+        x0[i] = 1e-4 * sin(1.0 + i);
+        v0[i] = 1e-2 * cos(2.0 + 3.0 * i);
+    }
+    for (int i = 0; i < N; i++) { /* chain i % 2: springs between i and i + 2 and to the ground at its first mass */
+        double k = 1e5 * (1.0 + 0.3 * i);
+        if (i < 2) K[i + N * i] += k;
+        if (i + 2 < N) {
+            K[i + N * i] += k;
+            K[(i + 2) + N * (i + 2)] += k;
+            K[i + N * (i + 2)] -= k;
+            K[(i + 2) + N * i] -= k;
+        }
+    }
+    gq_damping d = modal_damping(0.02);
+    gq_error err;
+    gq_lti *s = gq_lti_alloc(N, M, K, &d, r, &err);
+    ck_assert_ptr_nonnull(s);
+    int nzero = 0;
+    for (int e = 0; e < N * N; e++) nzero += fabs(s->phi[e]) < 1e-12;
+    ck_assert_int_ge(nzero, 2 * 7 * 6); /* each mode is zero on the other chain */
+    double a[NS + 1], da[NS + 1], h = 2e-4;
+    for (int k = 0; k <= NS; k++) {
+        a[k] = 9.81 * sin(300.0 * k * h);
+        da[k] = 9.81 * 300.0 * cos(300.0 * k * h);
+    }
+    static double X[N * NS], V[N * NS], Xs[N * NS], Vs[N * NS];
+    ck_assert_int_eq(gq_lti_set_step(s, h, &err), GQ_OK);
+    ck_assert_int_eq(gq_lti_reset(s, x0, v0, &err), GQ_OK);
+    ck_assert_int_eq(gq_lti_run(s, NS, a, da, X, V, &err), GQ_OK);
+    double cmax[N] = { 0 }, worst = 0.0;
+    for (int m = 0; m < N; m++)
+        for (int i = 0; i < N; i++) cmax[m] = fmax(cmax[m], fabs(s->phi[i + N * m]));
+    for (int k = 0; k < NS; k++) /* the modal states of the run: the chunk buffers */
+        for (int i = 0; i < N; i++) {
+            double xr = 0.0, vr = 0.0, sx = 0.0, sv = 0.0;
+            for (int m = 0; m < N; m++) {
+                xr += s->phi[i + N * m] * s->Qb[m + N * k];
+                vr += s->phi[i + N * m] * s->Qdb[m + N * k];
+                sx += cmax[m] * fabs(s->Qb[m + N * k]);
+                sv += cmax[m] * fabs(s->Qdb[m + N * k]);
+            }
+            ck_assert_double_gt(sx, 0.0);
+            double ex = fabs(X[i + N * k] - xr) / sx, ev = fabs(V[i + N * k] - vr) / sv;
+            worst = fmax(worst, fmax(ex, ev));
+            ck_assert_msg(ex <= 1e-13 && ev <= 1e-13, "step %d row %d: x %.17g (plain %.17g), v %.17g (plain %.17g)", k,
+                          i, X[i + N * k], xr, V[i + N * k], vr);
+        }
+    ck_assert_double_gt(fabs(X[3 + N * (NS - 1)]), 0.0);
+    int idx[9] = { 12, 0, 5, 7, 1, 2, 3, 4, 6 };
+    ck_assert_int_eq(gq_lti_select(s, 9, idx, &err), GQ_OK);
+    ck_assert_int_eq(gq_lti_reset(s, x0, v0, &err), GQ_OK);
+    ck_assert_int_eq(gq_lti_run(s, NS, a, da, Xs, Vs, &err), GQ_OK);
+    for (int k = 0; k < NS; k++)
+        for (int j = 0; j < 9; j++) {
+            ck_assert_double_eq(Xs[j + 9 * k], X[idx[j] + N * k]);
+            ck_assert_double_eq(Vs[j + 9 * k], V[idx[j] + N * k]);
+        }
+    gq_lti_free(s);
+}
+END_TEST
+
 START_TEST(test_lti_rigid_and_stiff)
 {
     /* 2 DOF: a free mass m1 (rigid mode) coupled to nothing and an SDOF, via
@@ -1064,7 +1141,8 @@ END_TEST
 ** times out to the end of a long sweep where the phase is about 2.6e4 rad.
 ** They may differ by the rounding of the phase (an ulp of phi times phi'
 ** and phi'^2 for the displacement kind), not more: the bound below is 4
-** ulp of phi. */
+** ulp of phi. The derivative da/dt (asked in two calls of three) carries
+** one more factor phi' (the displacement kind's phi'' terms are smaller). */
 START_TEST(test_sweep_accel_batch)
 {
     gq_error err;
@@ -1083,11 +1161,11 @@ START_TEST(test_sweep_accel_batch)
             ck_assert_int_eq(gq_sweep_profile_init(&p, &err), GQ_OK);
             double worst = 0.0;
             for (int rep = 0; rep < 400; rep++) {
-                double t[11], a[11], t0 = p.t_end_s * rep / 400.0, h = 7e-5;
+                double t[11], a[11], da[11], t0 = p.t_end_s * rep / 400.0, h = 7e-5;
                 static const double c[11] = { 0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 2.0 / 3.0, 0.1, 0.5, 0.7, 0.95 };
                 int m = rep % 2 ? 11 : 6;
                 for (int k = 0; k < m; k++) t[k] = t0 + c[k] * h;
-                gq_sweep_accel_seg_batch(&p, 0, m, t, a);
+                gq_sweep_accel_seg_batch(&p, 0, m, t, a, rep % 3 ? da : NULL);
                 for (int k = 0; k < m; k++) {
                     double ref = gq_sweep_accel_seg(&p, 0, t[k], NULL);
                     double w = 2.0 * GQ_PI * gq_sweep_finst(&p, t[k]); /* phi' */
@@ -1099,6 +1177,14 @@ START_TEST(test_sweep_accel_batch)
                     worst = fmax(worst, d / tol);
                     ck_assert_msg(d <= tol, "phase %d kind %d t %.17g: batch %.17g scalar %.17g (tol %g)", ph, kind,
                                   t[k], a[k], ref, tol);
+                    if (rep % 3) { /* da/dt: one more factor phi' (and the phase's rounding times it) */
+                        double dref;
+                        gq_sweep_accel_seg(&p, 0, t[k], &dref);
+                        double dd = fabs(da[k] - dref), dtol = tol * w * 1.5;
+                        worst = fmax(worst, dd / dtol);
+                        ck_assert_msg(dd <= dtol, "phase %d kind %d t %.17g: batch da %.17g scalar %.17g (tol %g)", ph,
+                                      kind, t[k], da[k], dref, dtol);
+                    }
                 }
             }
             ck_assert_double_le(worst, 1.0);
@@ -1177,6 +1263,7 @@ Suite *suite_transport(void)
     tc = tcase_create("lti");
     tcase_add_test(tc, test_lti_sdof_harmonic);
     tcase_add_test(tc, test_lti_rigid_and_stiff);
+    tcase_add_test(tc, test_lti_product_dense);
     suite_add_tcase(s, tc);
     tc = tcase_create("frf");
     tcase_add_test(tc, test_damping_modal);
