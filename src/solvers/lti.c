@@ -246,12 +246,20 @@ GQ_HOT static void lti_product(const struct lti_pack *pk, int nc, const double *
         int k = 0;
         for (; k + LTI_KB <= nc; k += LTI_KB) {
             lti_v8 acc[LTI_KB];
-            const double *restrict q = Q + (size_t)k * n;
+            const double *q0 = Q + (size_t)k * n, *q1 = q0 + n, *q2 = q1 + n, *q3 = q2 + n, *q4 = q3 + n,
+                         *q5 = q4 + n, *q6 = q5 + n, *q7 = q6 + n; /* one base per step: no index arithmetic */
             _Pragma("GCC unroll 8") for (int t = 0; t < LTI_KB; t++) acc[t] = (lti_v8){ 0 };
             for (int j = 0; j < nm; j++) {
                 const lti_v8 p = P[j];
                 const int m = md[j];
-                _Pragma("GCC unroll 8") for (int t = 0; t < LTI_KB; t++) acc[t] += p * q[(size_t)t * n + m];
+                acc[0] += p * q0[m];
+                acc[1] += p * q1[m];
+                acc[2] += p * q2[m];
+                acc[3] += p * q3[m];
+                acc[4] += p * q4[m];
+                acc[5] += p * q5[m];
+                acc[6] += p * q6[m];
+                acc[7] += p * q7[m];
             }
             for (int t = 0; t < LTI_KB; t++) {
                 double *x = X + (size_t)(k + t) * ns + r0;
