@@ -129,9 +129,9 @@ int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedi
             gq_bench_target(what, v, ">= 1300x real time (one core)", p.t_end_s / cpu >= 1300.0);
         }
         fprintf(out, "  sweep lti    %-11s %7.2f s simulated  wall %8.4f s (cpu %8.4f s, fastest of 3)  %6.0fx real time by wall, "
-                     "%6.0fx by cpu  [target >= 1300x]  %ld steps (%d modes, %.0f samples/cycle, f_inst to %.1f Hz)\n",
-                phase_name(p.phase), p.t_end_s, wall, cpu, p.t_end_s / wall, p.t_end_s / cpu, ol->nsteps, n, st.spc,
-                gq_sweep_finst(&p, p.t_end_s));
+                     "%6.0fx by cpu  [target >= 1300x]  %ld steps, %.3f us/step by cpu (%d modes, %.0f samples/cycle, f_inst to %.1f Hz)\n",
+                phase_name(p.phase), p.t_end_s, wall, cpu, p.t_end_s / wall, p.t_end_s / cpu, ol->nsteps,
+                1e6 * cpu / (double)(ol->nsteps > 0 ? ol->nsteps : 1), n, st.spc, gq_sweep_finst(&p, p.t_end_s));
         if (pass == 0) {
             /* ARKODE on the same grid and phase: the whole sweep (nightly) */
             gq_sweep_sys sys = { n, m->M, C, K, r, st.dir, 0, m, c, st.rtol, st.atol };

@@ -32,7 +32,7 @@
 #include "gq_solvers.h"
 
 #define NGL 12        /* Gauss-Legendre points per sub-interval */
-#define LTI_CHUNK 256 /* steps per dgemm */
+#define LTI_CHUNK 256 /* steps per mode-to-physical product */
 
 /* coefficient arrays (each of length n): E11 E12 E21 E22, Hermite load
 ** responses of q (WQ0..3) and q' (WV0..3), linear (LQ0 LQ1 LV0 LV1). */
