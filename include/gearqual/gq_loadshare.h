@@ -53,6 +53,7 @@
 #include "gq_case.h"
 #include "gq_model.h"
 #include "gq_results.h"
+#include "gq_check.h"
 
 /* ---------------------------------------------------------------- errors */
 
@@ -179,9 +180,12 @@ void gq_errors_phase_text(const gq_err_source *src, int n, const double *phase_r
 **             kbar = (k_x + k_y) / 2 (the trace of the support matrix, the
 **             support a turning frame sees on average) kept, the anisotropic
 **             half-difference dk = (k_x - k_y) / 2 scaled by a = anisotropy
-**             (0: isotropic, k_x = k_y = kbar; 1: the model); the dashpots
-**             follow from those stiffnesses (2 zeta sqrt(k m_eff)). Planet
-**             pins and torsional supports as in the model. */
+**             (0: isotropic, k_x = k_y = kbar; 1: the model; a > 1 more
+**             anisotropic than the model); the dashpots follow from those
+**             stiffnesses (2 zeta sqrt(k m_eff)). With a member mask only
+**             the masked members (every stage's sun, ring or carrier) are
+**             scaled, the others keep the model's pair. Planet pins and
+**             torsional supports as in the model. */
 enum { GQ_LS_SUPPORTS_MODEL = 0, GQ_LS_SUPPORTS_RIGID = 1, GQ_LS_SUPPORTS_FLOATING = 2,
        GQ_LS_SUPPORTS_ISOTROPIC = 3 };
 /* Floating mask: bit GQ_LS_FLOAT_BIT(j, member) for member GQ_MEMBER_SUN,
@@ -194,7 +198,10 @@ typedef struct gq_ls_supports {
     int reading;        /* GQ_LS_SUPPORTS_* (0: as in the model) */
     unsigned floating;  /* with FLOATING: the members whose lateral bearings are dropped */
     double anisotropy;  /* with ISOTROPIC: the fraction a of the x/y half-difference kept (0: isotropic) */
+    unsigned aniso_members; /* with ISOTROPIC: GQ_LS_ANISO_BIT(member) of the members scaled; 0: every
+                            ** central member (sun, ring, carrier) */
 } gq_ls_supports;
+#define GQ_LS_ANISO_BIT(member) (1u << (member))
 
 /* Parse a support reading: "model", "rigid" or "floating" (key `supports`
 ** of the given section; default model) and, for floating, the members
@@ -398,6 +405,62 @@ int gq_ls_torque_fit_run(const gq_case *c, const gq_model *m, const gq_ls_static
 int gq_ls_torque_rewrite_ini(const char *text, double torque_Nm, const char *comment,
                              char **out, gq_error *err);
 
+/* ------------------------------ the admissible support readings (calibration) */
+
+/* Which support anisotropies the frequency calibration admits
+** (src/analyses/support_fit.c, `gearqual fit-supports`): a reading that
+** scales the x/y half-difference of the central members' lateral bearings by
+** A (members: GQ_LS_ANISO_BIT mask, 0 = every sun, ring and carrier) is
+** admissible when every check with role = calibration that the case passes
+** with its own supports still passes (modal and calibration analyses, the
+** case's own check engine). */
+
+/* Rewrite ini's [stage.J] k_?x / k_?y of the masked members of every stage to
+** kbar +/- a dk (kbar, dk of c0, the case as read; the other members get
+** c0's own values back, so ini is fully determined by (members, a)).
+** *positive = 0 when a scaled stiffness is <= 0. */
+int gq_ls_supports_apply_ini(gq_ini *ini, const gq_case *c0, unsigned members, double a, int *positive,
+                             gq_error *err);
+
+typedef struct gq_ls_supfit gq_ls_supfit;
+/* Parse the case from ini (held, not owned, rewritten by each evaluation and
+** restored after it) and evaluate it as it is: the calibration checks it
+** passes are the targets. GQ_EINPUT when it passes none. */
+int gq_ls_supfit_alloc(gq_ini *ini, const char *case_dir, const gq_expected *x, gq_ls_supfit **out,
+                       gq_error *err);
+void gq_ls_supfit_free(gq_ls_supfit *f);
+int gq_ls_supfit_n_targets(const gq_ls_supfit *f);
+const char *gq_ls_supfit_target(const gq_ls_supfit *f, int i);
+int gq_ls_supfit_n_evals(const gq_ls_supfit *f);
+const gq_case *gq_ls_supfit_case(const gq_ls_supfit *f);
+/* One evaluation at (members, a): *admissible, and the targets lost (ids,
+** comma separated) into lost (may be NULL). */
+int gq_ls_supfit_eval(gq_ls_supfit *f, unsigned members, double a, int *admissible, char *lost, size_t nlost,
+                      gq_error *err);
+
+typedef struct gq_ls_supfit_result {
+    int extreme_pct;            /* the last admissible A (hundredths) before the first inadmissible one */
+    int first_out_pct;          /* the first inadmissible A (hundredths); -1: the limit is admissible */
+    char lost[512];             /* the targets lost at first_out_pct */
+    int n_eval;
+} gq_ls_supfit_result;
+
+/* Admissibility of A = a_pct / 100 (the search's predicate). */
+typedef int (*gq_ls_supfit_pred)(void *user, int a_pct, int *admissible, char *lost, size_t nlost, gq_error *err);
+/* The end of the admissible interval that contains A = 1 in direction dir
+** (-1: toward 0, +1: beyond 1), limit_pct the last A tried (< 100 or > 100):
+** steps of step_pct outward until the first inadmissible A, then bisection
+** to one hundredth. A gap of inadmissible A inside one step between two
+** admissible samples is not seen. */
+int gq_ls_supfit_extreme(gq_ls_supfit_pred pred, void *user, int dir, int limit_pct, int step_pct,
+                         gq_ls_supfit_result *out, gq_error *err);
+/* The same for a family of the case (members, dir) by gq_ls_supfit_eval. */
+int gq_ls_supfit_family(gq_ls_supfit *f, unsigned members, int dir, int limit_pct, int step_pct,
+                        gq_ls_supfit_result *out, gq_error *err);
+/* "sun", "ring", "carrier" for a one-member mask, else "anisotropy": the
+** word of the reading (dynamic_reachable_supports) of that family. */
+const char *gq_ls_supfit_member_word(unsigned members);
+
 /* ----------------------------------------------------- dynamic (eq. 32-37) */
 
 #define GQ_LS_DYN_MAX_READINGS 4
@@ -448,7 +511,18 @@ typedef struct gq_ls_dynamic_cfg {
     ** ISOTROPIC ones with their anisotropy fraction; default the model alone */
     int n_reach_supports;
     gq_ls_supports reach_supports[GQ_LS_DYN_MAX_READINGS];
+    /* dynamic_reachable_supports_fit: which ends of the admissible support
+    ** families `gearqual fit-supports` writes as the further readings, in
+    ** order: member mask (GQ_LS_ANISO_BIT; 0 = every member) and side (-1:
+    ** min, toward isotropic; +1: max); default anisotropy:min, anisotropy:max */
+    int n_fit;
+    unsigned fit_members[GQ_LS_DYN_MAX_READINGS - 1];
+    int fit_dir[GQ_LS_DYN_MAX_READINGS - 1];
 } gq_ls_dynamic_cfg;
+/* The search of `gearqual fit-supports`: A in hundredths from 1 outward in
+** steps of 0.10 to 0 or to 2 (twice the model's anisotropy), then bisection. */
+#define GQ_LS_SUPFIT_STEP_PCT 10
+#define GQ_LS_SUPFIT_MAX_PCT 200
 
 enum { GQ_LS_SOLVER_FLOQUET = 0, GQ_LS_SOLVER_ARKODE = 1 };
 

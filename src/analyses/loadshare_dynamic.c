@@ -519,7 +519,7 @@ int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_c
                 return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL,
                                     "dynamic load sharing expects a diagonal mass matrix");
     /* signs of the transmitted loads from the static model */
-    gq_ls_supports sup = {1, 0, GQ_LS_SUPPORTS_MODEL, 0, 0.0};
+    gq_ls_supports sup = {1, 0, GQ_LS_SUPPORTS_MODEL, 0, 0.0, 0};
     gq_ls_static *st = NULL;
     if ((rc = gq_ls_static_alloc(c, m, &sup, &st, err))) return rc;
 
@@ -941,6 +941,59 @@ done:
 
 /* -------------------------------------------------------------- analysis */
 
+/* One scaled reading of dynamic_reachable_supports: "anisotropy:A" (every
+** central member's x/y half-difference scaled by A), "sun:A", "ring:A" or
+** "carrier:A" (that member of every stage alone; the others as in the model).
+** A in hundredths (the reading's result key names them), 0 <= A <= 4 (0 < A
+** for anisotropy: isotropic says 0), A != 1 (1 is the model), and every
+** scaled pair kbar +/- A dk must stay positive. */
+static int dyn_scaled_reading(const gq_ini *ini, const gq_case *c, int line, const char *key, const char *word,
+                              int len, const char *p, gq_ls_supports *r, gq_error *err)
+{
+    static const struct { const char *w; unsigned mask; } fam[] = {
+        {"anisotropy:", 0}, {"sun:", GQ_LS_ANISO_BIT(GQ_MEMBER_SUN)},
+        {"ring:", GQ_LS_ANISO_BIT(GQ_MEMBER_RING)}, {"carrier:", GQ_LS_ANISO_BIT(GQ_MEMBER_CARRIER)}};
+    for (size_t f = 0; f < sizeof fam / sizeof fam[0]; f++) {
+        size_t wl = strlen(fam[f].w);
+        if (strncmp(word, fam[f].w, wl) != 0) continue;
+        char *end = NULL;
+        double a = strtod(word + wl, &end);
+        if (end == word + wl || *end != 0 || !(a >= 0 && a <= 4) || (f == 0 && a == 0))
+            return gq_error_set(err, GQ_EINPUT, ini->path, line, key,
+                                "bad reading '%.*s': A must be a number in %s 4 (the fraction of the "
+                                "model's x/y support half-difference kept)", len, p, f ? "[0," : "(0,");
+        if (fabs(100 * a - nearbyint(100 * a)) > 1e-9)
+            return gq_error_set(err, GQ_EINPUT, ini->path, line, key,
+                                "bad reading '%.*s': give A in hundredths (its result key names them)", len, p);
+        if (nearbyint(100 * a) == 100)
+            return gq_error_set(err, GQ_EINPUT, ini->path, line, key,
+                                "bad reading '%.*s': A = 1 is the model reading", len, p);
+        static const char *const mw[4] = {"sun", "planet", "ring", "carrier"};
+        for (int j = 0; j < c->n_stages; j++)
+            for (int mem = 0; mem < 4; mem++) {
+                if (mem == GQ_MEMBER_PLANET || (fam[f].mask && !(fam[f].mask & GQ_LS_ANISO_BIT(mem)))) continue;
+                const gq_stage_case *s = &c->stage[j];
+                double kx = mem == GQ_MEMBER_SUN ? s->k_sx : mem == GQ_MEMBER_RING ? s->k_rx : s->k_cx;
+                double ky = mem == GQ_MEMBER_SUN ? s->k_sy : mem == GQ_MEMBER_RING ? s->k_ry : s->k_cy;
+                double kbar = 0.5 * (kx + ky), dk = 0.5 * fabs(kx - ky);
+                if (dk > 0 && !(kbar - a * dk > 0))
+                    return gq_error_set(err, GQ_EINPUT, ini->path, line, key,
+                                        "bad reading '%.*s': stage %d's %s bearing would get k = %g N/m "
+                                        "(kbar - A |k_x - k_y| / 2 must stay > 0)", len, p, j + 1, mw[mem],
+                                        kbar - a * dk);
+            }
+        r->reading = GQ_LS_SUPPORTS_ISOTROPIC;
+        r->anisotropy = nearbyint(100 * a) / 100;
+        r->aniso_members = fam[f].mask;
+        return GQ_OK;
+    }
+    return gq_error_set(err, GQ_EINPUT, ini->path, line, key,
+                        "bad reading '%.*s': expected model, isotropic, anisotropy:A (every sun, ring and "
+                        "carrier), sun:A, ring:A or carrier:A (that member of every stage alone), A the "
+                        "fraction of the model's x/y support half-difference kept (rigid and floating are "
+                        "static readings)", len, p);
+}
+
 int gq_ls_dynamic_cfg_parse(gq_ini *ini, const gq_case *c, gq_ls_dynamic_cfg *cfg, gq_error *err)
 {
     memset(cfg, 0, sizeof *cfg);
@@ -995,7 +1048,7 @@ int gq_ls_dynamic_cfg_parse(gq_ini *ini, const gq_case *c, gq_ls_dynamic_cfg *cf
     }
     /* support readings of the reachable set's model class: the model's first, always */
     cfg->n_reach_supports = 1;
-    cfg->reach_supports[0] = (gq_ls_supports){1, 0, GQ_LS_SUPPORTS_MODEL, 0, 1.0};
+    cfg->reach_supports[0] = (gq_ls_supports){1, 0, GQ_LS_SUPPORTS_MODEL, 0, 1.0, 0};
     {
         const char *list = NULL;
         if ((rc = gq_ini_get_str(ini, "loadshare", "dynamic_reachable_supports", 0, NULL, &list, err)))
@@ -1009,22 +1062,17 @@ int gq_ls_dynamic_cfg_parse(gq_ini *ini, const gq_case *c, gq_ls_dynamic_cfg *cf
             const char *q = p;
             while (*q && *q != ',' && *q != ' ' && *q != '\t') q++;
             int len = (int)(q - p);
-            gq_ls_supports r = {1, 0, GQ_LS_SUPPORTS_ISOTROPIC, 0, 0.0};
-            char word[40] = "", *end = NULL;
+            gq_ls_supports r = {1, 0, GQ_LS_SUPPORTS_ISOTROPIC, 0, 0.0, 0};
+            char word[40] = "";
             if (len < (int)sizeof word) memcpy(word, p, (size_t)len);
             if (strcmp(word, "model") == 0) r = cfg->reach_supports[0];
             else if (strcmp(word, "isotropic") == 0) r.anisotropy = 0.0;
-            else if (strncmp(word, "anisotropy:", 11) == 0 && (r.anisotropy = strtod(word + 11, &end), 1) &&
-                     end != word + 11 && *end == 0 && r.anisotropy > 0 && r.anisotropy < 1) {
-                /* a fraction of the model's x/y half-difference */
-            } else
-                return gq_error_set(err, GQ_EINPUT, ini->path, en ? en->line : 0, key,
-                                    "bad reading '%.*s': expected model, isotropic or anisotropy:A with "
-                                    "0 < A < 1 (the fraction of the model's x/y support difference kept; "
-                                    "rigid and floating are static readings)", len, p);
+            else if ((rc = dyn_scaled_reading(ini, c, en ? en->line : 0, key, word, len, p, &r, err)))
+                return rc;
             n++;
             for (int a = 0; a < cfg->n_reach_supports; a++)
-                if (cfg->reach_supports[a].reading == r.reading && cfg->reach_supports[a].anisotropy == r.anisotropy) {
+                if (cfg->reach_supports[a].reading == r.reading && cfg->reach_supports[a].anisotropy == r.anisotropy &&
+                    cfg->reach_supports[a].aniso_members == r.aniso_members) {
                     if (r.reading == GQ_LS_SUPPORTS_MODEL) goto next;   /* the model reading is always there */
                     return gq_error_set(err, GQ_EINPUT, ini->path, en ? en->line : 0, key,
                                         "reading '%.*s' given twice", len, p);
@@ -1037,6 +1085,55 @@ int gq_ls_dynamic_cfg_parse(gq_ini *ini, const gq_case *c, gq_ls_dynamic_cfg *cf
             p = q;
         }
         if (list && n == 0) return gq_error_set(err, GQ_EINPUT, ini->path, en ? en->line : 0, key, "no reading given");
+    }
+    /* which admissible extremes gearqual fit-supports writes as readings */
+    cfg->n_fit = 2;
+    cfg->fit_members[0] = cfg->fit_members[1] = 0;
+    cfg->fit_dir[0] = -1;
+    cfg->fit_dir[1] = 1;
+    {
+        const char *list = NULL;
+        if ((rc = gq_ini_get_str(ini, "loadshare", "dynamic_reachable_supports_fit", 0, NULL, &list, err)))
+            return rc;
+        const gq_ini_entry *en = gq_ini_find(ini, "loadshare", "dynamic_reachable_supports_fit");
+        const char *key = "loadshare.dynamic_reachable_supports_fit";
+        static const char *const fam[4] = {"anisotropy", "sun", "ring", "carrier"};
+        static const unsigned famask[4] = {0, GQ_LS_ANISO_BIT(GQ_MEMBER_SUN), GQ_LS_ANISO_BIT(GQ_MEMBER_RING),
+                                           GQ_LS_ANISO_BIT(GQ_MEMBER_CARRIER)};
+        if (list) cfg->n_fit = 0;
+        for (const char *p = list ? list : ""; *p;) {
+            while (*p == ' ' || *p == '\t' || *p == ',') p++;
+            if (!*p) break;
+            const char *q = p;
+            while (*q && *q != ',' && *q != ' ' && *q != '\t') q++;
+            int len = (int)(q - p), f = -1, dir = 0;
+            char word[40] = "";
+            if (len < (int)sizeof word) memcpy(word, p, (size_t)len);
+            char *colon = strchr(word, ':');
+            if (colon) {
+                *colon = 0;
+                for (int a = 0; a < 4; a++)
+                    if (strcmp(word, fam[a]) == 0) f = a;
+                dir = strcmp(colon + 1, "min") == 0 ? -1 : strcmp(colon + 1, "max") == 0 ? 1 : 0;
+            }
+            if (f < 0 || dir == 0)
+                return gq_error_set(err, GQ_EINPUT, ini->path, en ? en->line : 0, key,
+                                    "bad item '%.*s': expected FAMILY:min or FAMILY:max, FAMILY one of "
+                                    "anisotropy, sun, ring, carrier", len, p);
+            for (int a = 0; a < cfg->n_fit; a++)
+                if (cfg->fit_members[a] == famask[f] && cfg->fit_dir[a] == dir)
+                    return gq_error_set(err, GQ_EINPUT, ini->path, en ? en->line : 0, key,
+                                        "item '%.*s' given twice", len, p);
+            if (cfg->n_fit >= GQ_LS_DYN_MAX_READINGS - 1)
+                return gq_error_set(err, GQ_EINPUT, ini->path, en ? en->line : 0, key,
+                                    "at most %d items (the model's reading is always there)",
+                                    GQ_LS_DYN_MAX_READINGS - 1);
+            cfg->fit_members[cfg->n_fit] = famask[f];
+            cfg->fit_dir[cfg->n_fit++] = dir;
+            p = q;
+        }
+        if (list && cfg->n_fit == 0)
+            return gq_error_set(err, GQ_EINPUT, ini->path, en ? en->line : 0, key, "no item given");
     }
     /* [supports.J]: the frame of each central member's lateral support */
     static const char *const frames[] = {"carrier", "housing", "carrier.1", "carrier.2",
@@ -1654,9 +1751,13 @@ static void dyn_cert_bounds(const gq_ls_cert *ct, const double *lo, const double
 
 void gq_ls_dyn_reading_key(const gq_ls_supports *sup, char *buf, size_t n)
 {
+    const char *who = sup->aniso_members == GQ_LS_ANISO_BIT(GQ_MEMBER_SUN)       ? "sun"
+                      : sup->aniso_members == GQ_LS_ANISO_BIT(GQ_MEMBER_RING)    ? "ring"
+                      : sup->aniso_members == GQ_LS_ANISO_BIT(GQ_MEMBER_CARRIER) ? "carrier"
+                                                                                : "aniso";
     if (sup->reading != GQ_LS_SUPPORTS_ISOTROPIC) snprintf(buf, n, "model");
-    else if (sup->anisotropy == 0) snprintf(buf, n, "isotropic");
-    else snprintf(buf, n, "aniso%02.0f", 100.0 * sup->anisotropy);
+    else if (sup->anisotropy == 0 && !sup->aniso_members) snprintf(buf, n, "isotropic");
+    else snprintf(buf, n, "%s%02.0f", who, 100.0 * sup->anisotropy);
 }
 
 /* The union of n closed intervals iv[2n] ({lo, hi} pairs; sorted by lo in
@@ -2065,7 +2166,7 @@ static int dy_run(const gq_case *c, const gq_model *m, const void *cfgv, gq_resu
     int rc = gq_ls_dynamic_run(c, m, cfg, &o, err);
     if (rc) return rc;
     char text[3400], sup[1024], frm[600];
-    gq_ls_supports s = {1, 0, GQ_LS_SUPPORTS_MODEL, 0, 0.0};
+    gq_ls_supports s = {1, 0, GQ_LS_SUPPORTS_MODEL, 0, 0.0, 0};
     gq_ls_support_text(c, &s, sup, sizeof sup);
     static const char *const mname[3] = {"sun", "ring", "carrier"};
     size_t fl = 0;

@@ -130,8 +130,14 @@ void gq_ls_supports_name(const gq_ls_supports *sup, int n_stages, char *buf, siz
     if (!sup || sup->reading == GQ_LS_SUPPORTS_MODEL) { snprintf(buf, n, "model"); return; }
     if (sup->reading == GQ_LS_SUPPORTS_RIGID) { snprintf(buf, n, "rigid"); return; }
     if (sup->reading == GQ_LS_SUPPORTS_ISOTROPIC) {
-        if (sup->anisotropy == 0) snprintf(buf, n, "isotropic");
-        else snprintf(buf, n, "anisotropy %.3g %%", 100.0 * sup->anisotropy);
+        char who[40] = "";
+        for (int a = 0; a < 4; a++)
+            if (sup->aniso_members & GQ_LS_ANISO_BIT(a)) {
+                size_t l = strlen(who);
+                snprintf(who + l, sizeof who - l, "%s%s", l ? "+" : "", MEMBER_WORD[a]);
+            }
+        if (sup->anisotropy == 0) snprintf(buf, n, "%s%sisotropic", who, who[0] ? " " : "");
+        else snprintf(buf, n, "%s%sanisotropy %.3g %%", who, who[0] ? " " : "", 100.0 * sup->anisotropy);
         return;
     }
     snprintf(buf, n, "floating (");
@@ -177,11 +183,12 @@ void gq_ls_support_matrix(const gq_case *c, const gq_model *m, const gq_ls_suppo
 ** arithmetic mean of the member's x and y bearing springs (an absent partner
 ** counts as 0) and a the fraction of the half-difference kept (0: isotropic).
 ** Other springs: their own. */
-static double isotropic_k(const gq_model *m, const gq_spring *sp, double a)
+static double isotropic_k(const gq_model *m, const gq_spring *sp, double a, unsigned members)
 {
     if (sp->family != GQ_SPRING_CENTRAL_BEARING || sp->nnz != 1) return sp->k_N_per_m;
     int q = sp->idx[0], dir = m->coord_dir[q];
     if (dir != 0 && dir != 1) return sp->k_N_per_m;
+    if (members && !(members & GQ_LS_ANISO_BIT(m->coord_member[q]))) return sp->k_N_per_m;
     int partner = dir == 0 ? q + 1 : q - 1;
     double other = 0;
     for (int a = 0; a < m->n_spring; a++) {
@@ -214,7 +221,7 @@ void gq_ls_support_matrices(const gq_case *c, const gq_model *m, const gq_ls_sup
         ** conditioned for the Cholesky factorisation) */
         double k = sup && sup->reading == GQ_LS_SUPPORTS_RIGID && lateral_bearing(m, sp)
                        ? 1e3 * hold
-                   : sup && sup->reading == GQ_LS_SUPPORTS_ISOTROPIC ? isotropic_k(m, sp, sup->anisotropy)
+                   : sup && sup->reading == GQ_LS_SUPPORTS_ISOTROPIC ? isotropic_k(m, sp, sup->anisotropy, sup->aniso_members)
                                                                      : sp->k_N_per_m;
         if (k == 0) continue;
         double cdamp = Cb ? 2.0 * zeta * sqrt(k * m_eff(m, sp->nnz, sp->idx, sp->coef)) : 0;
@@ -236,15 +243,20 @@ void gq_ls_support_matrices(const gq_case *c, const gq_model *m, const gq_ls_sup
 void gq_ls_support_text(const gq_case *c, const gq_ls_supports *sup, char *buf, size_t n)
 {
     int last = c->n_stages - 1;
-    char name[160], lateral[200];
+    char name[160], lateral[320];
     gq_ls_supports_name(sup, c->n_stages, name, sizeof name);
     if (sup && sup->reading == GQ_LS_SUPPORTS_RIGID)
         snprintf(lateral, sizeof lateral, "every lateral bearing rigid (sun, ring, carrier, planet "
                  "pins at 1e6 x the largest mesh stiffness)");
     else if (sup && sup->reading == GQ_LS_SUPPORTS_ISOTROPIC)
-        snprintf(lateral, sizeof lateral, "lateral bearings of the sun, ring and carrier at kbar +/- "
+        snprintf(lateral, sizeof lateral, "lateral bearings of the %s at kbar +/- "
                  "%.3g x (k_x - k_y) / 2 (kbar = (k_x + k_y) / 2 of the model; 0: isotropic), dashpots "
-                 "from those; planet pins as in the model", sup->anisotropy);
+                 "from those; planet pins%s as in the model",
+                 sup->aniso_members == GQ_LS_ANISO_BIT(GQ_MEMBER_SUN) ? "suns"
+                 : sup->aniso_members == GQ_LS_ANISO_BIT(GQ_MEMBER_RING) ? "rings"
+                 : sup->aniso_members == GQ_LS_ANISO_BIT(GQ_MEMBER_CARRIER) ? "carriers"
+                                                                            : "sun, ring and carrier",
+                 sup->anisotropy, sup->aniso_members ? " and the other members" : "");
     else if (sup && (sup->float_sun || sup->reading == GQ_LS_SUPPORTS_FLOATING))
         snprintf(lateral, sizeof lateral, "lateral bearings as in the model but none under %s",
                  sup->float_sun ? "the suns (floating suns)" : "the floating members");
@@ -1337,7 +1349,7 @@ int gq_ls_static_cfg_parse(gq_ini *ini, const gq_case *c, gq_ls_static_cfg *cfg,
                                         "(floating: every sun)"
                                       : "at most 4 readings (got '%.*s' too)",
                                 (int)(q - p), p);
-        gq_ls_supports r = {cfg->centripetal, 0, w, 0, 0.0};
+        gq_ls_supports r = {cfg->centripetal, 0, w, 0, 0.0, 0};
         if (w == GQ_LS_SUPPORTS_FLOATING)
             for (int j = 0; j < c->n_stages; j++) r.floating |= GQ_LS_FLOAT_BIT(j, GQ_MEMBER_SUN);
         if (w == cfg->supports.reading) r = cfg->supports;
@@ -1771,7 +1783,7 @@ static int st_run(const gq_case *c, const gq_model *m, const void *cfgv, gq_resu
     gq_kinematics k;
     int rc = gq_kinematics_from_case(c, m, &k, err);
     if (rc) return rc;
-    gq_ls_supports sup = cfg->supports, fsup = {cfg->centripetal, 1, 0, 0, 0.0};
+    gq_ls_supports sup = cfg->supports, fsup = {cfg->centripetal, 1, 0, 0, 0.0, 0};
     gq_ls_static *s = NULL, *fs = NULL;
     if ((rc = gq_ls_static_alloc(c, m, &sup, &s, err))) return rc;
     if ((rc = gq_ls_static_alloc(c, m, &fsup, &fs, err))) { gq_ls_static_free(s); return rc; }

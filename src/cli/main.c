@@ -31,6 +31,7 @@ int gq_cmd_calibrate(int argc, char **argv);
 int gq_cmd_diff(int argc, char **argv);
 int gq_cmd_study(int argc, char **argv);
 int gq_cmd_fit_torque(int argc, char **argv);
+int gq_cmd_fit_supports(int argc, char **argv);
 
 
 static void usage(FILE *f)
@@ -40,6 +41,7 @@ static void usage(FILE *f)
         "       gearqual validate CASE ...\n"
         "       gearqual calibrate CASE -o FILE\n"
         "       gearqual fit-torque CASE -o FILE\n"
+        "       gearqual fit-supports CASE -o FILE [--declared]\n"
         "       gearqual diff BASELINE NEW -o OUT\n"
         "       gearqual verify OUT\n"
         "       gearqual bench\n"
@@ -61,6 +63,9 @@ static void usage(FILE *f)
         "           reference values flagged role = calibration; write the model to FILE.\n"
         "fit-torque fit the input torque of CASE (the one load parameter) to the static\n"
         "           load-sharing reference named by [loadshare] torque_target.\n"
+        "fit-supports the support readings of the dynamic reachable sets: the extreme x/y\n"
+        "           anisotropy scales at which every calibration check the case passes\n"
+        "           still passes; writes the model with dynamic_reachable_supports to FILE.\n"
         "diff       compare two runs (results.json or run folders) quantity by quantity.\n"
         "verify     check the package in OUT (and each case folder of a multi-case OUT)\n"
         "           against its MANIFEST.sha256; names the first file that differs.\n"
@@ -410,6 +415,7 @@ int main(int argc, char **argv)
     if (!strcmp(cmd, "verify")) return cmd_verify(argc, argv);
     if (!strcmp(cmd, "calibrate")) return gq_cmd_calibrate(argc - 1, argv + 1); /* argv[0] = "calibrate" */
     if (!strcmp(cmd, "fit-torque")) return gq_cmd_fit_torque(argc - 1, argv + 1);
+    if (!strcmp(cmd, "fit-supports")) return gq_cmd_fit_supports(argc - 1, argv + 1);
     if (!strcmp(cmd, "diff")) return gq_cmd_diff(argc, argv);                  /* argv[1] = "diff" */
     if (!strcmp(cmd, "study")) return gq_cmd_study(argc - 1, argv + 1);        /* argv[0] = "study" */
     fprintf(stderr, "gearqual: unknown command '%s'\n", cmd);

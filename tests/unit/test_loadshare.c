@@ -252,7 +252,7 @@ START_TEST(test_static_floating_sun)
     gq_model_free(m);
     test_case(&c, 1, 7680);
     m = build(&c);
-    gq_ls_supports fl = {0, 1, 0, 0, 0.0};
+    gq_ls_supports fl = {0, 1, 0, 0, 0.0, 0};
     sweep(&c, m, &cfg, &fl, 0, &st, NULL);
     ck_assert_double_eq_tol(st.omega_max, 1.0, 1e-9);
     free(st.curve);
@@ -360,7 +360,7 @@ START_TEST(test_dynamic_quasi_static)
     ck_assert_msg(rc == GQ_OK, "dynamic: %s", err.msg);
     gq_kinematics k;
     gq_kinematics_from_case(&c, m, &k, NULL);
-    gq_ls_supports sup = {1, 0, 0, 0, 0.0};
+    gq_ls_supports sup = {1, 0, 0, 0, 0.0, 0};
     gq_ls_static *s = NULL;
     ck_assert_int_eq(gq_ls_static_alloc(&c, m, &sup, &s, NULL), GQ_OK);
     double d[6], W[6], dmax = 0, omax = 0, wmean = c.input_torque_Nm / (3 * c.stage[0].r_s_m);

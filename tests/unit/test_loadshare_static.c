@@ -424,7 +424,7 @@ START_TEST(test_centripetal_diagnosis)
     c.stage[0].k_cu = 1.0;                  /* a very soft output hold */
     c.input_speed_rad_s = 60000;            /* and a fast carrier */
     gq_model *m = build(&c);
-    gq_ls_supports sup = {1, 0, GQ_LS_SUPPORTS_MODEL, 0, 0.0};
+    gq_ls_supports sup = {1, 0, GQ_LS_SUPPORTS_MODEL, 0, 0.0, 0};
     gq_ls_static *s = NULL;
     gq_error err;
     gq_error_clear(&err);

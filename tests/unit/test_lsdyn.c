@@ -761,9 +761,9 @@ static void reach_cfg(gq_case *c, gq_ls_dynamic_cfg *cfg, int nread, const doubl
     cfg->torque_range_Nm[0] = 30;
     cfg->torque_range_Nm[1] = 80;
     cfg->n_reach_supports = nread;
-    cfg->reach_supports[0] = (gq_ls_supports){1, 0, GQ_LS_SUPPORTS_MODEL, 0, 1.0};
+    cfg->reach_supports[0] = (gq_ls_supports){1, 0, GQ_LS_SUPPORTS_MODEL, 0, 1.0, 0};
     for (int r = 1; r < nread; r++)
-        cfg->reach_supports[r] = (gq_ls_supports){1, 0, GQ_LS_SUPPORTS_ISOTROPIC, 0, aniso[r]};
+        cfg->reach_supports[r] = (gq_ls_supports){1, 0, GQ_LS_SUPPORTS_ISOTROPIC, 0, aniso[r], 0};
 }
 
 static const char *const RQ[] = {"s1_max", "s1_sun_max", "s1_ring_max", "s1_sun_pi_2", "s1_ring_pi_1", NULL};
