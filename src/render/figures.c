@@ -1106,6 +1106,10 @@ static int fig_reachable_dynamic(figctx *x)
         else if (r == 0) gq_sfmt(label, sizeof label, "reached, supports %s; marker: this model", rd[r]);
         else if (strncmp(rd[r], "aniso", 5) == 0)
             gq_sfmt(label, sizeof label, "reached, supports with %s %% of the x/y difference", rd[r] + 5);
+        else if (strncmp(rd[r], "carrier", 7) == 0 || strncmp(rd[r], "ring", 4) == 0 || strncmp(rd[r], "sun", 3) == 0) {
+            size_t w = strcspn(rd[r], "0123456789");
+            gq_sfmt(label, sizeof label, "reached, %.*s with %s %% of its x/y difference", (int)w, rd[r], rd[r] + w);
+        }
         else gq_sfmt(label, sizeof label, "reached, supports %s", rd[r]);
         gq_plot_style sb = gq_plot_style_marker(color[r], r == 0 ? GQ_MARK_CIRCLE : GQ_MARK_NONE, 1);
         rc = gq_plot_errorbars(p, nb[r], bx[r], bc[r], blo[r], bhi[r], label, &sb);
@@ -1120,13 +1124,13 @@ static int fig_reachable_dynamic(figctx *x)
     if (!rc) rc = gq_plot_hline(p, 1.0, "equal sharing", NULL);
     gq_plot_legend(p, GQ_LEGEND_NW);
     if (rc) { gq_plot_free(p); return gq_error_set(x->err, rc, NULL, 0, NULL, "dynamic reachable figure"); }
-    char full[1200];
+    char full[1600];
     if (nrd > 1)
         gq_sfmt(full, sizeof full, "Dynamic load sharing over the model class (every phase, the admissible "
                 "torques: those of the inputs that reproduce the load calibration when the case declares one, "
                 "else the torque range of [loadshare]; the support readings of dynamic_reachable_supports: "
                 "model = the case's bearings, isotropic = k_x = k_y = their mean, anisoNN = NN %% of the x/y "
-                "difference kept): per reading a bar of the range its admissible inputs reach, its own rigorous "
+                "difference kept, carrierNN (ringNN, sunNN) the same for that member alone): per reading a bar of the range its admissible inputs reach, its own rigorous "
                 "outer bound as open triangles at its ends, left the hull of the readings' rigorous outer bounds "
                 "(their union can have gaps). Paper inside a reading's bar: reached by that reading's inputs; "
                 "outside every reading's triangles: reached by no input, even inside the hull; otherwise "

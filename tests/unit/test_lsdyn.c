@@ -909,7 +909,7 @@ START_TEST(test_readings_config)
     ck_assert_int_eq(gq_ls_dynamic_cfg_parse(ini, &c, cfg, &err), GQ_OK);   /* default: the model alone */
     ck_assert_int_eq(cfg->n_reach_supports, 1);
     gq_ini_free(ini);
-    static const char *const bad[] = {"model, rigid", "anisotropy:1.5", "anisotropy:", "isotropic, isotropic",
+    static const char *const bad[] = {"model, rigid", "anisotropy:4.5", "anisotropy:1", "anisotropy:", "isotropic, isotropic",
                                       "anisotropy:0.5x", ",", NULL};
     for (int a = 0; bad[a]; a++) {
         ini = gq_ini_alloc("case/model.ini");
