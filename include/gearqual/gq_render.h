@@ -133,6 +133,10 @@ int gq_plot_write(gq_plot *p, const char *png_path, const char *vec_path, double
 /* Every series of every panel as CSV (panel,series,label,x,y,ylo,yhi). */
 int gq_plot_write_csv(const gq_plot *p, const char *csv_path, gq_error *err);
 
+/* The number of points (heat-map cells) of every series of p: what the
+** drawing costs grow with (the render stage starts the dearest first). */
+long gq_plot_n_points(const gq_plot *p);
+
 /* Tick positions the plot would use on an axis from lo to hi (linear or
 ** log), at most max_ticks; returns the count (exposed for tests). */
 int gq_plot_ticks(double lo, double hi, int scale, int target, double *ticks, int max_ticks);
@@ -223,7 +227,9 @@ int gq_render_figures(const char *fig_dir, const gq_case *c, const gq_model *m,
 ** a thread with nothing else to do may draw the figures that the results
 ** so far allow (gq_render_figures_ahead, on that thread alone, stopping
 ** between two figures when stop(stop_user) returns nonzero); fc remembers
-** each drawn file set with the digest of what it was drawn from. The final
+** each drawn file set with the digest of what it was drawn from (one entry
+** per file set: called again with later results, it draws only the figures
+** whose digest changed, over their files). The final
 ** gq_render_figures_cached plans the whole set from the final results and
 ** checks and draws only the figures whose digest differs from what was
 ** drawn ahead (a figure that depends on a late analysis, or on a check of

@@ -11,6 +11,7 @@
 */
 #include <dirent.h>
 #include <errno.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -152,13 +153,45 @@ static int read_optional_ini(const char *dir, const char *name, gq_ini **out, gq
 
 /* ---- figures ahead: a thread that has no analysis left to start while
 ** others still run draws the figures the finished analyses allow (their
-** results, and the checks on them alone); the render stage keeps every
-** file drawn from what it would draw itself (gq_render_figures_cached), so
-** the package does not depend on what was drawn ahead. */
+** results, and the checks on them alone), and again each time a further
+** analysis finishes (only the figures that changed: the cache knows what it
+** drew from what), until the last analysis ends; the render stage keeps
+** every file drawn from what it would draw itself
+** (gq_render_figures_cached), so the package does not depend on what was
+** drawn ahead. */
 typedef struct ahead_state {
     int *done;          /* per analysis: finished (atomic) */
     int left;           /* selected analyses not finished (atomic) */
+    int ndone;          /* analyses finished, under mu; cv signalled at each */
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
 } ahead_state;
+
+/* An analysis has finished (after done[] and left are updated). */
+static void ahead_signal(ahead_state *st)
+{
+    pthread_mutex_lock(&st->mu);
+    st->ndone++;
+    pthread_cond_broadcast(&st->cv);
+    pthread_mutex_unlock(&st->mu);
+}
+
+/* Wait until more than seen analyses have finished or none is left;
+** returns the number finished, or -1 when none is left. */
+static int ahead_wait(ahead_state *st, int seen)
+{
+    int nd, left;
+    pthread_mutex_lock(&st->mu);
+    for (;;) {
+#pragma omp atomic read
+        left = st->left;
+        if (left == 0 || st->ndone != seen) break;
+        pthread_cond_wait(&st->cv, &st->mu);
+    }
+    nd = st->ndone;
+    pthread_mutex_unlock(&st->mu);
+    return left == 0 ? -1 : nd;
+}
 
 static int ahead_stop(void *user)
 {
@@ -169,7 +202,7 @@ static int ahead_stop(void *user)
     return left == 0;
 }
 
-static void figures_ahead(const char *fig_dir, const gq_case *c, const gq_model *m, const gq_expected *x,
+static void figures_ahead_once(const char *fig_dir, const gq_case *c, const gq_model *m, const gq_expected *x,
                           gq_results *const *priv, const int *sel, int na, ahead_state *st, gq_figcache *fc)
 {
     gq_results view = { 0, 0, NULL };   /* the finished analyses' values, not owned */
@@ -201,6 +234,14 @@ static void figures_ahead(const char *fig_dir, const gq_case *c, const gq_model 
         (void)gq_render_figures_ahead(fig_dir, c, m, &view, k, fc, ahead_stop, st, &e); /* the render stage redraws what failed */
     gq_checks_free(k);
     free(view.v);
+}
+
+/* Draw ahead from each set of finished analyses in turn, until none is left. */
+static void figures_ahead(const char *fig_dir, const gq_case *c, const gq_model *m, const gq_expected *x,
+                          gq_results *const *priv, const int *sel, int na, ahead_state *st, gq_figcache *fc)
+{
+    for (int seen = -1; (seen = ahead_wait(st, seen)) >= 0;)
+        figures_ahead_once(fig_dir, c, m, x, priv, sel, na, st, fc);
 }
 
 /* The data files (the CSV files of data/) as a job of the render stage. */
@@ -342,7 +383,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
             }
         }
         int adone[NA] = { 0 }, ahead_taken = 0;
-        ahead_state ast = { adone, 0 };
+        ahead_state ast = { adone, 0, 0, PTHREAD_MUTEX_INITIALIZER, PTHREAD_COND_INITIALIZER };
         for (int a = 0; a < na; a++) ast.left += sel[a];
         double t_ahead = 0.0;
         char fig_dir[4200];
@@ -365,6 +406,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
                 adone[a] = 1;
                 #pragma omp atomic update
                 ast.left--;
+                ahead_signal(&ast);
             }
             int mine;
             #pragma omp atomic capture
@@ -375,6 +417,8 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
                 t_ahead = gq_wall_s() - t0a;
             }
         }
+        pthread_cond_destroy(&ast.cv);
+        pthread_mutex_destroy(&ast.mu);
         for (int a = 0; a < na; a++) {
             if (!sel[a]) continue;
             const gq_analysis *an = gq_analyses[a];

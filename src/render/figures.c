@@ -69,6 +69,7 @@ typedef struct mode_job {
 typedef struct fc_entry {
     char png[1100], vec[1100], csv[1100];
     int kind;
+    int valid;              /* the files are whole and drawn from dig */
     unsigned char dig[32];
 } fc_entry;
 
@@ -1827,37 +1828,59 @@ void gq_figcache_free(gq_figcache *fc)
 
 int gq_figcache_count(const gq_figcache *fc)
 {
-    return fc ? fc->n : 0;
+    int n = 0;
+    for (int i = 0; fc && i < fc->n; i++) n += fc->e[i].valid;
+    return n;
 }
 
-static int fc_add(gq_figcache *fc, const gq_figure *g, const unsigned char dig[32])
+/* The entry of fc for the files of g (the same three paths and kind), or NULL. */
+static fc_entry *fc_find(const gq_figcache *fc, const gq_figure *g)
 {
-    if (fc->n == fc->cap) {
-        int nc = fc->cap ? 2 * fc->cap : 64;
-        fc_entry *ne = realloc(fc->e, (size_t)nc * sizeof *ne);
-        if (!ne) return GQ_ENOMEM;
-        fc->e = ne;
-        fc->cap = nc;
+    for (int i = 0; fc && i < fc->n; i++) {
+        fc_entry *e = &fc->e[i];
+        if (e->kind == g->kind && !strcmp(e->png, g->png_path) && !strcmp(e->vec, g->vec_path) &&
+            !strcmp(e->csv, g->csv_path))
+            return e;
     }
-    fc_entry *e = &fc->e[fc->n++];
-    gq_sfmt(e->png, sizeof e->png, "%s", g->png_path);
-    gq_sfmt(e->vec, sizeof e->vec, "%s", g->vec_path);
-    gq_sfmt(e->csv, sizeof e->csv, "%s", g->csv_path);
-    e->kind = g->kind;
-    memcpy(e->dig, dig, 32);
-    return GQ_OK;
+    return NULL;
+}
+
+/* The entry for the files of g, added when there is none, marked not
+** valid (its files are about to be written); NULL when out of memory. */
+static fc_entry *fc_claim(gq_figcache *fc, const gq_figure *g)
+{
+    fc_entry *e = fc_find(fc, g);
+    if (!e) {
+        if (fc->n == fc->cap) {
+            int nc = fc->cap ? 2 * fc->cap : 64;
+            fc_entry *ne = realloc(fc->e, (size_t)nc * sizeof *ne);
+            if (!ne) return NULL;
+            fc->e = ne;
+            fc->cap = nc;
+        }
+        e = &fc->e[fc->n++];
+        memset(e, 0, sizeof *e);
+        gq_sfmt(e->png, sizeof e->png, "%s", g->png_path);
+        gq_sfmt(e->vec, sizeof e->vec, "%s", g->vec_path);
+        gq_sfmt(e->csv, sizeof e->csv, "%s", g->csv_path);
+        e->kind = g->kind;
+    }
+    e->valid = 0;
+    return e;
 }
 
 /* The entry of fc drawn for the files of g from the same digest, or NULL. */
 static const fc_entry *fc_match(const gq_figcache *fc, const gq_figure *g, const unsigned char dig[32])
 {
-    for (int i = 0; fc && i < fc->n; i++) {
-        const fc_entry *e = &fc->e[i];
-        if (e->kind == g->kind && !strcmp(e->png, g->png_path) && !strcmp(e->vec, g->vec_path) &&
-            !strcmp(e->csv, g->csv_path))
-            return memcmp(e->dig, dig, 32) == 0 ? e : NULL;
-    }
-    return NULL;
+    const fc_entry *e = fc_find(fc, g);
+    return e && e->valid && memcmp(e->dig, dig, 32) == 0 ? e : NULL;
+}
+
+/* The files of e are whole and drawn from dig. */
+static void fc_valid(fc_entry *e, const unsigned char dig[32])
+{
+    memcpy(e->dig, dig, 32);
+    e->valid = 1;
 }
 
 int gq_render_figures_ahead(const char *fig_dir, const gq_case *c, const gq_model *m,
@@ -1882,6 +1905,10 @@ int gq_render_figures_ahead(const char *fig_dir, const gq_case *c, const gq_mode
         gq_ms3d *ms = NULL;
         double *shape = NULL;
         for (int j = 0; !rc && j < x.nmj && !(stop && stop(stop_user)); j++) {
+            const mode_job *mj = &x.mj[j];
+            const gq_figure *g = &list.f[mj->fig];
+            mode_digest(&x, mj, dig);
+            if (fc_match(fc, g, dig)) continue;   /* drawn ahead before, from the same data */
             if (!ms) { /* the context once, when there is a first shape to draw */
                 ms = gq_ms3d_alloc(x.mode_w, 420, 2, err);
                 shape = malloc((size_t)v->nrow * sizeof *shape);
@@ -1890,13 +1917,12 @@ int gq_render_figures_ahead(const char *fig_dir, const gq_case *c, const gq_mode
                     break;
                 }
             }
-            const mode_job *mj = &x.mj[j];
-            const gq_figure *g = &list.f[mj->fig];
+            fc_entry *e = fc_claim(fc, g);
+            if (!e) { rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); break; }
             for (int i = 0; i < v->nrow; i++) shape[i] = v->data[i * v->ncol + mj->k];
-            mode_digest(&x, mj, dig);
             rc = gq_ms3d_render(ms, c, x.mode_names, v->nrow, shape, 0.0, mj->title, err);
             if (!rc) rc = gq_ms3d_write_png(ms, g->png_path, err);
-            if (!rc) rc = fc_add(fc, g, dig) ? gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory") : GQ_OK;
+            if (!rc) fc_valid(e, dig);
         }
         free(shape);
         gq_ms3d_free(ms);
@@ -1904,9 +1930,13 @@ int gq_render_figures_ahead(const char *fig_dir, const gq_case *c, const gq_mode
     for (int j = 0; !rc && j < x.npj && !(stop && stop(stop_user)); j++) {
         const gq_figure *g = &list.f[x.pj[j].fig];
         gq_plot_digest(x.pj[j].p, dig);
-        rc = gq_plot_write(x.pj[j].p, g->png_path, g->vec_path, DPI, err);
-        if (!rc) rc = gq_plot_write_csv(x.pj[j].p, g->csv_path, err);
-        if (!rc) rc = fc_add(fc, g, dig) ? gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory") : GQ_OK;
+        if (!fc_match(fc, g, dig)) {   /* not drawn ahead before from the same data */
+            fc_entry *e = fc_claim(fc, g);
+            if (!e) { rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); break; }
+            rc = gq_plot_write(x.pj[j].p, g->png_path, g->vec_path, DPI, err);
+            if (!rc) rc = gq_plot_write_csv(x.pj[j].p, g->csv_path, err);
+            if (!rc) fc_valid(e, dig);
+        }
         gq_plot_free(x.pj[j].p);
         x.pj[j].p = NULL;
     }
@@ -1926,6 +1956,23 @@ int gq_render_figures_cached(const char *fig_dir, const gq_case *c, const gq_mod
                              gq_figures *out, gq_error *err)
 {
     return gq_render_figures_side(fig_dir, c, m, r, k, fc, NULL, NULL, NULL, out, err);
+}
+
+/* One drawing job of the render stage: plot job's PNG (part 0) or its
+** vector PDF and CSV (part 1); points: the plot's size, for the order. */
+typedef struct draw_item {
+    int job, part;
+    long points;
+} draw_item;
+
+/* The most points first; then list order (a fixed order; the files do not
+** depend on it). */
+static int item_cmp(const void *a, const void *b)
+{
+    const draw_item *p = a, *q = b;
+    if (p->points != q->points) return p->points > q->points ? -1 : 1;
+    if (p->job != q->job) return p->job < q->job ? -1 : 1;
+    return q->part - p->part;   /* the vector part (the dearer one) first */
 }
 
 int gq_render_figures_side(const char *fig_dir, const gq_case *c, const gq_model *m,
@@ -1974,20 +2021,33 @@ int gq_render_figures_side(const char *fig_dir, const gq_case *c, const gq_model
     }
     /* 2. The drawing, on every thread the process may use (OMP_NUM_THREADS,
     ** omp_set_num_threads): each job writes its own files only, so the files
-    ** do not depend on the schedule. The mode shapes share one OSMesa context
-    ** and stay on one thread, which takes plots when it is done with them;
-    ** the other threads take plots from the start. */
-    int *jrc = rc ? NULL : calloc((size_t)(x.npj + 1), sizeof *jrc);
-    gq_error *jerr = rc ? NULL : calloc((size_t)(x.npj + 1), sizeof *jerr);
-    double *jt = rc ? NULL : calloc((size_t)(x.npj + 1), sizeof *jt);
-    if (!rc && (!jrc || !jerr || !jt)) rc = gq_error_set(&ep, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
+    ** do not depend on the schedule. A plot is two jobs, its PNG and its
+    ** vector PDF with its CSV (the two cost about the same, and the drawing
+    ** only reads the plot), started the plots with the most points first, so
+    ** that the last few figures of a run share the threads instead of one
+    ** thread drawing a large plot alone at the end. The mode shapes share
+    ** one OSMesa context and stay on one thread, which takes plot jobs when
+    ** it is done with them; the other threads take plot jobs from the start. */
+    int nitem = 0;
+    draw_item *item = rc ? NULL : calloc((size_t)(2 * x.npj + 1), sizeof *item);
+    int *jrc = rc ? NULL : calloc((size_t)(2 * x.npj + 1), sizeof *jrc);
+    gq_error *jerr = rc ? NULL : calloc((size_t)(2 * x.npj + 1), sizeof *jerr);
+    double *jt = rc ? NULL : calloc((size_t)(2 * x.npj + 1), sizeof *jt);
+    if (!rc && (!item || !jrc || !jerr || !jt)) rc = gq_error_set(&ep, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
+    for (int j = 0; !rc && j < x.npj; j++) {
+        if (x.pj[j].reuse) continue;
+        long np = gq_plot_n_points(x.pj[j].p);
+        for (int part = 0; part < 2; part++)
+            item[nitem++] = (draw_item){ j, part, np };
+    }
+    if (nitem > 1) qsort(item, (size_t)nitem, sizeof *item, item_cmp);
     int mrc = 0, next = 0, nmodes_draw = 0;
     for (int j = 0; j < x.nmj; j++) nmodes_draw += !x.mj[j].reuse;
     double tm = 0.0;
     gq_error em;
     gq_error_clear(&em);
     if (!rc) {
-        int nthreads = omp_get_max_threads(), njobs = x.npj + (nmodes_draw > 0) + (side != NULL);
+        int nthreads = omp_get_max_threads(), njobs = nitem + (nmodes_draw > 0) + (side != NULL);
         if (nthreads > njobs) nthreads = njobs;
         if (nthreads < 1) nthreads = 1;
 #pragma omp parallel num_threads(nthreads)
@@ -2003,30 +2063,34 @@ int gq_render_figures_side(const char *fig_dir, const gq_case *c, const gq_model
                 tm = gq_wall_s() - t0;
             }
             for (;;) {
-                int j;
+                int i;
 #pragma omp atomic capture
-                j = next++;
-                if (j >= x.npj) break;
-                if (x.pj[j].reuse) continue;
-                const gq_figure *g = &list.f[x.pj[j].fig];
+                i = next++;
+                if (i >= nitem) break;
+                const draw_item *it = &item[i];
+                const gq_figure *g = &list.f[x.pj[it->job].fig];
+                int q = 2 * it->job + it->part;   /* the job's slot: list order */
                 double t0 = gq_wall_s();
-                gq_error_clear(&jerr[j]);
-                jrc[j] = gq_plot_write(x.pj[j].p, g->png_path, g->vec_path, DPI, &jerr[j]);
-                if (!jrc[j]) jrc[j] = gq_plot_write_csv(x.pj[j].p, g->csv_path, &jerr[j]);
-                gq_plot_free(x.pj[j].p);
-                x.pj[j].p = NULL;
-                jt[j] = gq_wall_s() - t0;
+                gq_error_clear(&jerr[q]);
+                if (it->part == 0) {
+                    jrc[q] = gq_plot_write(x.pj[it->job].p, g->png_path, NULL, DPI, &jerr[q]);
+                } else {
+                    jrc[q] = gq_plot_write(x.pj[it->job].p, NULL, g->vec_path, DPI, &jerr[q]);
+                    if (!jrc[q]) jrc[q] = gq_plot_write_csv(x.pj[it->job].p, g->csv_path, &jerr[q]);
+                }
+                jt[q] = gq_wall_s() - t0;
             }
         }
         /* the first failure in list order, whatever the schedule */
-        for (int j = 0; j < x.npj && !rc; j++)
-            if (jrc[j]) { rc = jrc[j]; ep = jerr[j]; }
+        for (int q = 0; q < 2 * x.npj && !rc; q++)
+            if (jrc[q]) { rc = jrc[q]; ep = jerr[q]; }
         if (!rc && mrc) { rc = mrc; ep = em; }
-        for (int j = 0; j < x.npj; j++) out->time_plots_s += jt[j];
+        for (int q = 0; q < 2 * x.npj; q++) out->time_plots_s += jt[q];
         out->time_modes_s += tm;
         out->n_reused += nreuse;
     }
     ctx_free(&x);
+    free(item);
     free(jrc);
     free(jerr);
     free(jt);

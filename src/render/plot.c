@@ -1394,6 +1394,19 @@ int gq_plot_write_csv(const gq_plot *p, const char *csv_path, gq_error *err)
     return GQ_OK;
 }
 
+/* ------------------------------------------------------------ cost */
+
+long gq_plot_n_points(const gq_plot *p)
+{
+    long n = 0;
+    for (int i = 0; p && i < p->nrows * p->ncols; i++) {
+        const panel *q = &p->pn[i];
+        for (int k = 0; k < q->n; k++)
+            n += q->s[k].kind == S_HEAT ? (long)q->s[k].nx * q->s[k].ny : q->s[k].n;
+    }
+    return n;
+}
+
 /* ------------------------------------------------------------ digest */
 
 static void dg_bytes(struct sha256_ctx *h, const void *p, size_t n) { sha256_update(h, n, (const uint8_t *)p); }

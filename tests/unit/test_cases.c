@@ -121,17 +121,20 @@ START_TEST(baseline_chapter_and_nightly_summary)
 END_TEST
 
 /* The package's figures and data do not depend on the number of threads
-** (with two, figures may be drawn while analyses still run): every file of
-** figures/ and data/ compared with a one-thread run, the vector PDFs but for
+** (with two or three, figures may be drawn while analyses still run, again
+** as further analyses finish, and each plot's PNG and vector PDF are drawn
+** as two jobs): every file of figures/ and data/ of a two- and a
+** three-thread run compared with a one-thread run, the vector PDFs but for
 ** cairo's creation time stamp. */
 START_TEST(package_same_on_one_and_two_threads)
 {
     char tmpl[] = "/tmp/gq-test-XXXXXX";
     char *dir = mkdtemp(tmpl);
     ck_assert_ptr_nonnull(dir);
-    char a[512], b[512], cmd[4096];
+    char a[512], b[512], b3[512], cmd[4096];
     snprintf(a, sizeof a, "%s/one", dir);
     snprintf(b, sizeof b, "%s/two", dir);
+    snprintf(b3, sizeof b3, "%s/three", dir);
     int rc;
     omp_set_num_threads(1);
     run_case("reference/lin_parker1999/n3", a, 0, &rc);
@@ -139,15 +142,22 @@ START_TEST(package_same_on_one_and_two_threads)
     omp_set_num_threads(2);
     run_case("reference/lin_parker1999/n3", b, 0, &rc);
     ck_assert_int_eq(rc, GQ_OK);
-    snprintf(cmd, sizeof cmd,
-             "cd '%s' && test \"$(cd one && ls figures data)\" = \"$(cd two && ls figures data)\" && "
-             "test $(ls one/figures | wc -l) -gt 10 && "
-             "for f in one/figures/* one/data/*; do g=two/${f#one/}; case $f in "
-             "*.pdf) LC_ALL=C sed 's/CreationDate ([^)]*)/CreationDate ()/' \"$f\" > a.tmp && "
-             "LC_ALL=C sed 's/CreationDate ([^)]*)/CreationDate ()/' \"$g\" > b.tmp && cmp -s a.tmp b.tmp || exit 1;; "
-             "*) cmp -s \"$f\" \"$g\" || exit 1;; esac; done",
-             dir);
-    ck_assert_msg(system(cmd) == 0, "a figure or data file differs between one and two threads (%s)", dir);
+    omp_set_num_threads(3);
+    run_case("reference/lin_parker1999/n3", b3, 0, &rc);
+    ck_assert_int_eq(rc, GQ_OK);
+    omp_set_num_threads(2);
+    static const char *const other[2] = {"two", "three"};
+    for (int t = 0; t < 2; t++) {
+        snprintf(cmd, sizeof cmd,
+                 "cd '%s' && test \"$(cd one && ls figures data)\" = \"$(cd %s && ls figures data)\" && "
+                 "test $(ls one/figures | wc -l) -gt 10 && "
+                 "for f in one/figures/* one/data/*; do g=%s/${f#one/}; case $f in "
+                 "*.pdf) LC_ALL=C sed 's/CreationDate ([^)]*)/CreationDate ()/' \"$f\" > a.tmp && "
+                 "LC_ALL=C sed 's/CreationDate ([^)]*)/CreationDate ()/' \"$g\" > b.tmp && cmp -s a.tmp b.tmp || exit 1;; "
+                 "*) cmp -s \"$f\" \"$g\" || exit 1;; esac; done",
+                 dir, other[t], other[t]);
+        ck_assert_msg(system(cmd) == 0, "a figure or data file differs between one and %s threads (%s)", other[t], dir);
+    }
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     ck_assert_int_eq(system(cmd), 0);
 }

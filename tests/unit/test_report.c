@@ -860,6 +860,64 @@ START_TEST(test_figures_drawn_ahead)
 }
 END_TEST
 
+/* Figures drawn ahead again from a later, larger set of results (the
+** drawing thread goes on as further analyses finish) redraw only what
+** changed, in place: the cache keeps one entry per file set, the final
+** render then reuses every figure, and the files are those of a plain
+** render. */
+START_TEST(test_figures_drawn_ahead_again)
+{
+    gq_error err;
+    gq_error_clear(&err);
+    gq_case *c = hand_case();
+    gq_results *r = hand_results();
+    gq_checks *k = hand_checks();
+    gq_results *part = copy_results(r, "loadshare_static.s1_omega", "random.s1_psd");
+    gq_checks kp = *k;
+    kp.n = k->n - 1;
+    char d1[512], d2[512];
+    tpath(d1, sizeof d1, "figs_ahead_again");
+    tpath(d2, sizeof d2, "figs_plain_again");
+    gq_figcache *fc = gq_figcache_alloc();
+    ck_assert_ptr_nonnull(fc);
+    ck_assert_int_eq(gq_render_figures_ahead(d1, c, NULL, part, &kp, fc, NULL, NULL, &err), GQ_OK);
+    int n1 = gq_figcache_count(fc);
+    ck_assert_int_gt(n1, 6);
+    /* the same results again: nothing to draw, nothing added */
+    ck_assert_int_eq(gq_render_figures_ahead(d1, c, NULL, part, &kp, fc, NULL, NULL, &err), GQ_OK);
+    ck_assert_int_eq(gq_figcache_count(fc), n1);
+    /* the final results: the changed figures drawn again in place, the new one added */
+    ck_assert_int_eq(gq_render_figures_ahead(d1, c, NULL, r, k, fc, NULL, NULL, &err), GQ_OK);
+    int n2 = gq_figcache_count(fc);
+    ck_assert_int_ge(n2, n1);
+    gq_figures fa, fb;
+    memset(&fa, 0, sizeof fa);
+    memset(&fb, 0, sizeof fb);
+    ck_assert_int_eq(gq_render_figures_cached(d1, c, NULL, r, k, fc, &fa, &err), GQ_OK);
+    ck_assert_int_eq(gq_render_figures(d2, c, NULL, r, k, &fb, &err), GQ_OK);
+    ck_assert_int_eq(fa.n, n2);
+    ck_assert_int_eq(fa.n_reused, fa.n);                  /* all drawn ahead, the last time from the final data */
+    ck_assert_int_eq(fa.n, fb.n);
+    for (int i = 0; i < fa.n; i++) {
+        const gq_figure *a = &fa.f[i], *b = &fb.f[i];
+        ck_assert_str_eq(a->id, b->id);
+        ck_assert_msg(same_file(a->png_path, b->png_path), "%s: PNG differs from a plain run", a->id);
+        if (a->kind == GQ_FIG_PLOT) {
+            ck_assert_msg(same_file(a->csv_path, b->csv_path), "%s: CSV differs", a->id);
+            ck_assert_msg(same_pdf_but_date(a->vec_path, b->vec_path), "%s: PDF differs", a->id);
+        }
+    }
+    gq_figures_free_contents(&fa);
+    gq_figures_free_contents(&fb);
+    gq_figcache_free(fc);
+    gq_results_free(part);
+    gq_results_free(r);
+    free(k->c);
+    free(k);
+    free(c);
+}
+END_TEST
+
 /* Figures a reviewer can read: a dozen curves get a legend with one
 ** distinct entry per curve (stage named); a mode-shape caption quotes that
 ** mode's own MAC, never the MAC of the mode the check compared; a Welch
@@ -1224,6 +1282,7 @@ Suite *suite_report(void)
     tcase_add_test(tr, test_figures_legends_and_captions);
     tcase_add_test(tr, test_figures_thread_count);
     tcase_add_test(tr, test_figures_drawn_ahead);
+    tcase_add_test(tr, test_figures_drawn_ahead_again);
     tcase_add_test(tr, test_template_fill_and_errors);
     tcase_add_test(tr, test_report_pdf_poppler);
     tcase_add_test(tr, test_overall_verdict);
