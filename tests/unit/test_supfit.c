@@ -13,6 +13,8 @@
 **     run directly;
 **   - the reading and fit-list syntax: accepted forms, and every rejection
 **     names file, line and key;
+**   - the command end to end on the small case (the line it writes, the
+**     rest of model.ini byte for byte, exit 2 without the key);
 **   - the flagship's declared readings are what the search finds (rerunning
 **     `gearqual fit-supports --declared` reproduces the line).
 */
@@ -21,6 +23,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "fixtures.h"
 #include "gq_analysis.h"
@@ -387,6 +390,162 @@ START_TEST(test_reading_syntax)
 }
 END_TEST
 
+
+/* The command end to end on the small case (its model.ini and an
+** expected.ini on disk): exit 0, FILE is model.ini byte for byte but the
+** dynamic_reachable_supports line, whose value is the model plus the ends of
+** the default fit list as the search finds them, and FILE parses; a case
+** without that key is refused (exit 2) and FILE is not written. */
+int gq_cmd_fit_supports(int argc, char **argv);
+
+START_TEST(test_cli_small_case)
+{
+    char dir[] = "/tmp/gq_supfit_XXXXXX";
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    char mp[256], xp[256], op[256];
+    snprintf(mp, sizeof mp, "%s/model.ini", dir);
+    snprintf(xp, sizeof xp, "%s/expected.ini", dir);
+    snprintf(op, sizeof op, "%s/fitted.ini", dir);
+    size_t n = 0;
+    char *text = gqt_slurp_must(SMALL "/model.ini", &n);
+    FILE *fo = fopen(mp, "w");
+    ck_assert_ptr_nonnull(fo);
+    fputs(text, fo);
+    fclose(fo);
+    gq_ini *ini = gqt_read_ini(SMALL "/model.ini");
+    gq_case *c0 = parse_case(ini);
+    double f1[12], f0[12];
+    freqs_by_hand(c0, 0, 1.0, f1, 12);
+    freqs_by_hand(c0, 0, 0.0, f0, 12);
+    int row = 0;
+    double best = 0;
+    for (int i = 0; i < 12; i++)
+        if (f1[i] > 1 && fabs(f0[i] - f1[i]) / f1[i] > best) { best = fabs(f0[i] - f1[i]) / f1[i]; row = i; }
+    fo = fopen(xp, "w");
+    ck_assert_ptr_nonnull(fo);
+    fprintf(fo, "[f_target]\nkind = scalar\nquantity = modal.frequencies_hz\nrow = %d\nvalue = %.12g\nrel_tol = %.6g\n"
+                "role = calibration\nsource = this model at its own supports\n", row + 1, f1[row], 0.37 * best);
+    fclose(fo);
+    char *av[] = {"fit-supports", dir, "-o", op, NULL};
+    ck_assert_int_eq(gq_cmd_fit_supports(4, av), 0);
+    /* what the search finds, directly */
+    gq_ini *xi = gqt_read_ini(xp);
+    gq_error err;
+    gq_expected *x = NULL;
+    ck_assert_int_eq(gq_expected_parse(xi, &x, &err), GQ_OK);
+    gq_ini *ini2 = gqt_read_ini(mp);
+    gq_ls_supfit *f = NULL;
+    ck_assert_int_eq(gq_ls_supfit_alloc(ini2, dir, x, &f, &err), GQ_OK);
+    gq_ls_supfit_result lo, hi;
+    ck_assert_int_eq(gq_ls_supfit_family(f, 0, -1, 0, GQ_LS_SUPFIT_STEP_PCT, &lo, &err), GQ_OK);
+    ck_assert_int_eq(gq_ls_supfit_family(f, 0, 1, GQ_LS_SUPFIT_MAX_PCT, GQ_LS_SUPFIT_STEP_PCT, &hi, &err), GQ_OK);
+    ck_assert_msg(lo.extreme_pct < 100 && hi.extreme_pct > 100, "the target must admit a range: [%d, %d]",
+                  lo.extreme_pct, hi.extreme_pct);
+    char want[128];
+    if (lo.extreme_pct == 0) snprintf(want, sizeof want, "model, isotropic, anisotropy:%.2f", hi.extreme_pct / 100.0);
+    else snprintf(want, sizeof want, "model, anisotropy:%.2f, anisotropy:%.2f", lo.extreme_pct / 100.0,
+                  hi.extreme_pct / 100.0);
+    gq_ini *back = gqt_read_ini(op);
+    const gq_ini_entry *e = gq_ini_find(back, "loadshare", "dynamic_reachable_supports");
+    ck_assert_ptr_nonnull(e);
+    ck_assert_str_eq(e->value, want);
+    /* every other line as it was */
+    size_t m = 0;
+    char *out = gqt_slurp_must(op, &m);
+    const char *a = text, *b = out;
+    int diff_lines = 0;
+    while (*a || *b) {
+        const char *ea = strchr(a, '\n'), *eb = strchr(b, '\n');
+        size_t la = ea ? (size_t)(ea - a) : strlen(a), lb = eb ? (size_t)(eb - b) : strlen(b);
+        if (la != lb || memcmp(a, b, la) != 0) {
+            diff_lines++;
+            ck_assert(strncmp(b, "dynamic_reachable_supports = ", 29) == 0);
+            ck_assert_ptr_nonnull(strstr(b, "[fitted by gearqual fit-supports]"));
+        }
+        a += la + (ea ? 1 : 0);
+        b += lb + (eb ? 1 : 0);
+    }
+    ck_assert_int_eq(diff_lines, 1);
+    /* no key to rewrite: exit 2, nothing written */
+    char *cut = strstr(text, "dynamic_reachable_supports");
+    ck_assert_ptr_nonnull(cut);
+    *cut = 0;
+    fo = fopen(mp, "w");
+    fputs(text, fo);
+    fclose(fo);
+    remove(op);
+    ck_assert_int_eq(gq_cmd_fit_supports(4, av), 2);
+    FILE *none = fopen(op, "r");
+    ck_assert_ptr_null(none);
+    remove(mp);
+    remove(xp);
+    rmdir(dir);
+    free(out);
+    free(text);
+    gq_ini_free(back);
+    gq_ls_supfit_free(f);
+    gq_ini_free(ini2);
+    gq_expected_free(x);
+    gq_ini_free(xi);
+    gq_case_free(c0);
+    gq_ini_free(ini);
+}
+END_TEST
+
+/* ------------------------------------------------------- the flagship */
+
+/* The flagship's declared support readings are what the search finds:
+** rerunning `gearqual fit-supports --declared` reproduces model.ini's
+** dynamic_reachable_supports (each end of dynamic_reachable_supports_fit, in
+** order, as the further readings), like the digest guard of u_input.ini. */
+START_TEST(test_flagship_readings_are_fitted)
+{
+    const char *dir = "reference/xiao2018";
+    gq_ini *ini = gqt_read_ini("reference/xiao2018/model.ini");
+    gq_ini *xi = gqt_read_ini("reference/xiao2018/expected.ini");
+    gq_error err;
+    gq_error_clear(&err);
+    gq_expected *x = NULL;
+    ck_assert_int_eq(gq_expected_parse(xi, &x, &err), GQ_OK);
+    gq_case *c = NULL;
+    ck_assert_int_eq(gq_case_parse(ini, dir, &c, &err), GQ_OK);
+    gq_ls_dynamic_cfg *cfg = calloc(1, sizeof *cfg);
+    ck_assert_msg(gq_ls_dynamic_cfg_parse(ini, c, cfg, &err) == GQ_OK, "%s", err.msg);
+    ck_assert_ptr_nonnull(gq_ini_find(ini, "loadshare", "dynamic_reachable_supports_fit"));
+    gq_ls_supfit *f = NULL;
+    ck_assert_msg(gq_ls_supfit_alloc(ini, dir, x, &f, &err) == GQ_OK, "%s", err.msg);
+    ck_assert_int_gt(gq_ls_supfit_n_targets(f), 0);
+    int r = 1;
+    for (int i = 0; i < cfg->n_fit; i++) {
+        gq_ls_supfit_result q;
+        ck_assert_msg(gq_ls_supfit_family(f, cfg->fit_members[i], cfg->fit_dir[i],
+                                          cfg->fit_dir[i] > 0 ? GQ_LS_SUPFIT_MAX_PCT : 0, GQ_LS_SUPFIT_STEP_PCT, &q,
+                                          &err) == GQ_OK, "%s", err.msg);
+        if (q.extreme_pct == 100) continue;   /* the family admits no change: no reading */
+        ck_assert_msg(r < cfg->n_reach_supports, "model.ini declares fewer readings than the fit finds");
+        const gq_ls_supports *s = &cfg->reach_supports[r++];
+        ck_assert_msg(s->reading == GQ_LS_SUPPORTS_ISOTROPIC && s->aniso_members == cfg->fit_members[i] &&
+                          fabs(s->anisotropy - q.extreme_pct / 100.0) < 1e-12,
+                      "fit end %d: model.ini declares %s %.2f, the search finds %.2f (first out %.2f: %s); "
+                      "rerun gearqual fit-supports", i, gq_ls_supfit_member_word(s->aniso_members), s->anisotropy,
+                      q.extreme_pct / 100.0, q.first_out_pct / 100.0, q.lost);
+    }
+    ck_assert_int_eq(r, cfg->n_reach_supports);
+    /* the ini is the case's own again */
+    gq_case *cb = NULL;
+    ck_assert_int_eq(gq_case_parse(ini, dir, &cb, &err), GQ_OK);
+    for (int j = 0; j < c->n_stages; j++)
+        ck_assert(cb->stage[j].k_cx == c->stage[j].k_cx && cb->stage[j].k_ry == c->stage[j].k_ry);
+    gq_case_free(cb);
+    gq_ls_supfit_free(f);
+    free(cfg);
+    gq_case_free(c);
+    gq_expected_free(x);
+    gq_ini_free(xi);
+    gq_ini_free(ini);
+}
+END_TEST
+
 Suite *suite_supfit(void)
 {
     Suite *s = suite_create("supfit");
@@ -399,7 +558,12 @@ Suite *suite_supfit(void)
     tcase_add_test(tc, test_fit_small_case);
     tcase_add_test(tc, test_fit_needs_a_target);
     tcase_add_test(tc, test_reading_syntax);
+    tcase_add_test(tc, test_cli_small_case);
     tcase_set_timeout(tc, 300);
+    suite_add_tcase(s, tc);
+    tc = tcase_create("flagship");
+    tcase_add_test(tc, test_flagship_readings_are_fitted);
+    tcase_set_timeout(tc, 600);
     suite_add_tcase(s, tc);
     return s;
 }
