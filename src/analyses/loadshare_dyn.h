@@ -98,6 +98,18 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
                         double torque_Nm, double Tp_s, long np, int substeps, int stride, ls_basis *b,
                         gq_error *err);
 void gq_ls_floquet_free(ls_basis *b);
+/* The moment-matched mesh stiffness of every RK4 step of a basis with these
+** np, substeps and stride (3 n_mesh values per step: at the step's start,
+** middle and end), which depends on the meshes alone: the bases of systems
+** that differ only in their supports (the further support readings) share
+** it. Allocated (free()); NULL on bad arguments or out of memory. */
+double *gq_ls_floquet_step_table(const dyn *d, double Tp_s, long np, int substeps, int stride);
+/* gq_ls_floquet_basis with that table given (kqt from
+** gq_ls_floquet_step_table with the same meshes, Tp_s, np, substeps and
+** stride; NULL: computed here): the same basis, bit for bit. */
+int gq_ls_floquet_basis_kt(const dyn *d, const gq_errors *e, const gq_kinematics *k, const double *sign,
+                           double torque_Nm, double Tp_s, long np, int substeps, int stride, const double *kqt,
+                           ls_basis *b, gq_error *err);
 
 /* A large array that is written in full before it is read (no zeroing): 2 MB
 ** aligned and, where the kernel offers it, backed by transparent huge pages

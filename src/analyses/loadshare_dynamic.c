@@ -443,7 +443,7 @@ static int dyn_supports(const gq_case *c, const gq_model *m, const gq_ls_dynamic
 static int dyn_reading_basis(const gq_case *c, const gq_model *m, const gq_ls_dynamic_cfg *cfg,
                              const gq_ls_supports *sup, const gq_frac *car, double w_in, double scale,
                              const dyn *d, const gq_kinematics *k, const double *sign, double Tp_s, long np,
-                             int sub, ls_basis *b, gq_error *err)
+                             int sub, const double *kqt, ls_basis *b, gq_error *err)
 {
     dyn di = *d;
     size_t nn = (size_t)d->n * d->n;
@@ -455,7 +455,7 @@ static int dyn_reading_basis(const gq_case *c, const gq_model *m, const gq_ls_dy
     if (!di.A || !di.B || !Kb || !Cb || dyn_supports(c, m, cfg, sup, car, w_in, scale, &di, Kb, Cb))
         rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
     else
-        rc = gq_ls_floquet_basis(&di, &cfg->errors, k, sign, c->input_torque_Nm, Tp_s, np, sub, 1, b, err);
+        rc = gq_ls_floquet_basis_kt(&di, &cfg->errors, k, sign, c->input_torque_Nm, Tp_s, np, sub, 1, kqt, b, err);
     free(di.A); free(di.B); free(di.rp); free(di.ci); free(di.cv); free(Kb); free(Cb);
     return rc;
 }
@@ -476,6 +476,7 @@ typedef struct basis_job {
     double Tp_s;
     long np;
     int substeps, stride;
+    const double *kqt;          /* the step table shared by the bases at the step (NULL: their own) */
     ls_basis *b;
     gq_error err;
     int rc;
@@ -486,9 +487,9 @@ static void *basis_job_run(void *arg)
     basis_job *j = arg;
     gq_error_clear(&j->err);
     j->rc = j->sup ? dyn_reading_basis(j->c, j->m, j->cfg, j->sup, j->car, j->w_in, j->scale, j->d, j->k, j->sign,
-                                       j->Tp_s, j->np, j->substeps, j->b, &j->err)
-                   : gq_ls_floquet_basis(j->d, &j->cfg->errors, j->k, j->sign, j->c->input_torque_Nm, j->Tp_s, j->np,
-                                         j->substeps, j->stride, j->b, &j->err);
+                                       j->Tp_s, j->np, j->substeps, j->kqt, j->b, &j->err)
+                   : gq_ls_floquet_basis_kt(j->d, &j->cfg->errors, j->k, j->sign, j->c->input_torque_Nm, j->Tp_s,
+                                            j->np, j->substeps, j->stride, j->kqt, j->b, &j->err);
     return NULL;
 }
 
@@ -783,11 +784,14 @@ int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_c
         basis_job jb[2 + GQ_LS_DYN_MAX_READINGS];
         pthread_t th[2 + GQ_LS_DYN_MAX_READINGS];
         int started[2 + GQ_LS_DYN_MAX_READINGS] = {0};
-        jb[nj++] = (basis_job){c, m, cfg, NULL, car, w_in, scale, &d, &k, st->sign, Tp_s, npTp, sub, 1, &bf[0], {0}, GQ_OK};
-        if (two) jb[nj++] = (basis_job){c, m, cfg, NULL, car, w_in, scale, &d, &k, st->sign, Tp_s, npTp, sub, 2, &bf[1], {0}, GQ_OK};
+        /* the moment-matched stiffness at the step, once for the model's basis and
+        ** every further reading's (the same meshes; NULL: each computes its own) */
+        double *kqt = nextra > 0 && !cfg->own_step_tables ? gq_ls_floquet_step_table(&d, Tp_s, npTp, sub, 1) : NULL;
+        jb[nj++] = (basis_job){c, m, cfg, NULL, car, w_in, scale, &d, &k, st->sign, Tp_s, npTp, sub, 1, kqt, &bf[0], {0}, GQ_OK};
+        if (two) jb[nj++] = (basis_job){c, m, cfg, NULL, car, w_in, scale, &d, &k, st->sign, Tp_s, npTp, sub, 2, NULL, &bf[1], {0}, GQ_OK};
         for (int r = 0; r < nextra; r++)
             jb[nj++] = (basis_job){c, m, cfg, &cfg->reach_supports[1 + r], car, w_in, scale, &d, &k, st->sign, Tp_s, npTp,
-                                   sub, 1, &bf[2 + r], {0}, GQ_OK};
+                                   sub, 1, kqt, &bf[2 + r], {0}, GQ_OK};
         for (int a = 1; a < nj && !cfg->serial_bases; a++)
             started[a] = pthread_create(&th[a], NULL, basis_job_run, &jb[a]) == 0;
         basis_job_run(&jb[0]);
@@ -795,6 +799,7 @@ int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_c
             if (started[a]) pthread_join(th[a], NULL);
             else basis_job_run(&jb[a]);
         }
+        free(kqt);
         for (int a = 0; a < nj && !rc; a++)
             if (jb[a].rc) {
                 rc = jb[a].rc;
@@ -1714,15 +1719,32 @@ static int dyn_search(const gq_model *m, const gq_ls_dynamic_out *o, const ls_ba
     /* searches: (scale, maximise) */
     const double sc[4] = {s_hi, 1.0, s_lo, 1.0};
     const int mx[4] = {1, 1, 0, 0};
+    /* the evaluator at the case's torque (scale 1) serves both of its searches:
+    ** its candidates and packed basis depend on the scale alone */
+    dyn_eval v1;
+    int have_v1 = 0;
+    memset(&v1, 0, sizeof v1);
     for (int r = 0; r < 4; r++) {
         if (r == 0 && s_hi == 1.0) continue;
         if (r == 2 && s_lo == 1.0) continue;
         dyn_eval v;
-        memset(&v, 0, sizeof v);
-        v.lo = lo; v.hi = hi; v.plo = plo; v.phi_ = phh; v.arg_lo = alo; v.arg_hi = ahi; v.nsrc = nsrc;
-        if (dyn_eval_init(&v, m, o, b, Rt, j, sc[r])) { dyn_eval_free(&v); return GQ_ENOMEM; }
+        if (sc[r] == 1.0 && have_v1) v = v1;
+        else {
+            memset(&v, 0, sizeof v);
+            v.lo = lo; v.hi = hi; v.plo = plo; v.phi_ = phh; v.arg_lo = alo; v.arg_hi = ahi; v.nsrc = nsrc;
+            if (dyn_eval_init(&v, m, o, b, Rt, j, sc[r])) {
+                dyn_eval_free(&v);
+                if (have_v1) dyn_eval_free(&v1);
+                return GQ_ENOMEM;
+            }
+        }
+        v.n_eval = 0;
         if (!have_ct && sc[r] == s_hi) {   /* the certificate's data from the evaluator at the largest scale */
-            if (dyn_cert_build(&v, s_cert[0], s_hi, ct)) { dyn_eval_free(&v); return GQ_ENOMEM; }
+            if (dyn_cert_build(&v, s_cert[0], s_hi, ct)) {
+                dyn_eval_free(&v);
+                if (have_v1 && sc[r] != 1.0) dyn_eval_free(&v1);
+                return GQ_ENOMEM;
+            }
             have_ct = 1;
         }
         v.target = 0;
@@ -1755,8 +1777,10 @@ static int dyn_search(const gq_model *m, const gq_ls_dynamic_out *o, const ls_ba
             }
         }
         *nev += v.n_eval;
-        dyn_eval_free(&v);
+        if (sc[r] == 1.0) { v1 = v; have_v1 = 1; }
+        else dyn_eval_free(&v);
     }
+    if (have_v1) dyn_eval_free(&v1);
     return GQ_OK;
 }
 

@@ -449,9 +449,36 @@ static int make_groups(const dyn *d, const gq_errors *e, const gq_kinematics *k,
     return GQ_OK;
 }
 
+/* The RK4 steps over [0, Tp] of a basis (np samples, substeps, stride as
+** gq_ls_floquet_basis), and the step h. */
+static long floquet_steps(double Tp_s, long np, int substeps, int stride, double *h_s)
+{
+    int sps = substeps < 0 ? -substeps : 1, sub = substeps < 0 ? 1 : substeps;
+    *h_s = Tp_s / (double)np * stride * sps / sub;
+    return np / stride / sps * sub;
+}
+
+double *gq_ls_floquet_step_table(const dyn *d, double Tp_s, long np, int substeps, int stride)
+{
+    if (substeps == 0 || stride < 1 || np <= 0 || np % ((long)stride * (substeps < 0 ? -substeps : 1)) != 0)
+        return NULL;
+    double h;
+    long nstep = floquet_steps(Tp_s, np, substeps, stride, &h);
+    double *kq = gq_calloc(3 * (size_t)d->nm * (size_t)nstep + 1, sizeof(double));
+    if (kq) mesh_k_table(d, nstep, h, kq);
+    return kq;
+}
+
 int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k, const double *sign,
                         double torque_Nm, double Tp_s, long np, int substeps, int stride, ls_basis *b,
                         gq_error *err)
+{
+    return gq_ls_floquet_basis_kt(d, e, k, sign, torque_Nm, Tp_s, np, substeps, stride, NULL, b, err);
+}
+
+int gq_ls_floquet_basis_kt(const dyn *d, const gq_errors *e, const gq_kinematics *k, const double *sign,
+                           double torque_Nm, double Tp_s, long np, int substeps, int stride, const double *kqt,
+                           ls_basis *b, gq_error *err)
 {
     memset(b, 0, sizeof *b);
     if (substeps == 0 || stride < 1 || np <= 0 || np % ((long)stride * (substeps < 0 ? -substeps : 1)) != 0)
@@ -483,7 +510,7 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
     size_t N1 = (size_t)n2 * nc1;
     Y = gq_calloc(N1, sizeof(double));
     long nstep = np / stride / sps * sub;
-    kq = gq_calloc(3 * (size_t)nm * nstep, sizeof(double));
+    if (!kqt) kq = gq_calloc(3 * (size_t)nm * nstep, sizeof(double));
     kv = gq_calloc((size_t)nm, sizeof(double));
     wk = gq_calloc(7 * N1 / 2 + 1, sizeof(double));
     s = gq_calloc(3 * (size_t)nc1 + (size_t)nm * nc1, sizeof(double));
@@ -496,7 +523,7 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
     Y0 = gq_calloc((size_t)n2 * nc2, sizeof(double));
     Yst = gq_calloc((size_t)n2 * nc2, sizeof(double));
     S0 = gq_calloc(5 * (size_t)nm * nc2, sizeof(double));
-    if (!S0 || !gcol1 || !gcol2 || !kq || !kv || !Y || !wk || !s || !b->mu || !b->P || !Z || !Zr || !ipiv || !ph || !Y0 || !Yst) {
+    if (!S0 || !gcol1 || !gcol2 || (!kq && !kqt) || !kv || !Y || !wk || !s || !b->mu || !b->P || !Z || !Zr || !ipiv || !ph || !Y0 || !Yst) {
         free(gcol1); free(gcol2);
         goto nomem;
     }
@@ -508,8 +535,11 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
     /* pass 1: Phi (identity start) and the forced columns from rest */
     for (int r = 0; r < n2; r++) Y[(size_t)r * nc1 + r] = 1.0;
     blk b1 = {d, n, nc1, n2, ng, b->g, gcol1, s, s + nc1, s + 3 * nc1, ph, {0}};
-    mesh_k_table(d, nstep, b->dt_s * stride * sps / sub, kq);
-    blk_march(&b1, np, sub, sps, stride, b->dt_s, Y, wk, kq, kv, sign, NULL, 0, NULL, NULL);
+    if (!kqt) {
+        mesh_k_table(d, nstep, b->dt_s * stride * sps / sub, kq);
+        kqt = kq;
+    }
+    blk_march(&b1, np, sub, sps, stride, b->dt_s, Y, wk, kqt, kv, sign, NULL, 0, NULL, NULL);
     /* periodic initial states: (mu I - Phi) Y0 = Yp(Tp) */
     for (int g = 0; g < ng && !rc; g++) {
         double complex mu = g == 0 ? 1.0 : cexp(I * b->g[g].nu * d->w_in * Tp_s);
@@ -537,7 +567,7 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
         memcpy(Yst, Y0, sizeof(double) * (size_t)n2 * nc2);
         memset(s, 0, sizeof(double) * (3 * (size_t)nc1 + (size_t)nm * nc1));
         blk b2 = {d, n, nc2, 0, ng, b->g, gcol2, s, s + nc2, s + 3 * nc2, ph, {0}};
-        blk_march(&b2, np, sub, sps, stride, b->dt_s, Yst, wk, kq, kv, sign, b->P, ng, S0, S0 + 2 * (size_t)nm * nc2);
+        blk_march(&b2, np, sub, sps, stride, b->dt_s, Yst, wk, kqt, kv, sign, b->P, ng, S0, S0 + 2 * (size_t)nm * nc2);
         /* the Floquet condition after pass 2: Y(Tp) = mu Y(0) */
         double dmax = 0, ymax = 0;
         for (int g = 0; g < ng; g++)

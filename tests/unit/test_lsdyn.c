@@ -927,7 +927,9 @@ END_TEST
 
 /* The bases of the analysis (at the step, at twice it, and one per further
 ** support reading) each on a thread of their own give the same results, bit
-** for bit, as one after the other. */
+** for bit, as one after the other; and the moment-matched stiffness table
+** shared by the bases at the step gives the same bits as each basis
+** computing its own. */
 START_TEST(test_threaded_bases_bit_identical)
 {
     gq_case c;
@@ -936,32 +938,35 @@ START_TEST(test_threaded_bases_bit_identical)
     reach_cfg(&c, &cfg, 3, an);   /* an anisotropic ring: the readings differ */
     gq_model *m = build(&c);
     cfg.estimate_unum = 1;
-    gq_results *r[2];
-    for (int k = 0; k < 2; k++) {
-        cfg.serial_bases = k;
+    gq_results *r[3];
+    for (int k = 0; k < 3; k++) {
+        cfg.serial_bases = k == 1;
+        cfg.own_step_tables = k == 2;   /* each basis its own moment table: the shared one gives the same bits */
         r[k] = gq_results_alloc();
         gq_error err;
         gq_error_clear(&err);
         int rc = gq_analysis_loadshare_dynamic.run(&c, m, &cfg, r[k], &err);
         ck_assert_msg(rc == GQ_OK, "run: %s", err.msg);
     }
-    ck_assert_int_eq(r[0]->n, r[1]->n);
     int nnum = 0;
-    for (int a = 0; a < r[0]->n; a++) {
-        const gq_value *x = &r[0]->v[a], *y = gq_results_get(r[1], x->key);
-        ck_assert_msg(y != NULL, "%s missing", x->key);
-        if (!x->data) continue;
-        ck_assert_int_eq(x->nrow * x->ncol, y->nrow * y->ncol);
-        ck_assert_msg(memcmp(x->data, y->data, sizeof(double) * (size_t)(x->nrow * x->ncol)) == 0,
-                      "%s differs between threaded and serial bases", x->key);
-        nnum++;
+    for (int k = 1; k < 3; k++) {
+        ck_assert_int_eq(r[0]->n, r[k]->n);
+        for (int a = 0; a < r[0]->n; a++) {
+            const gq_value *x = &r[0]->v[a], *y = gq_results_get(r[k], x->key);
+            ck_assert_msg(y != NULL, "%s missing", x->key);
+            if (!x->data) continue;
+            ck_assert_int_eq(x->nrow * x->ncol, y->nrow * y->ncol);
+            ck_assert_msg(memcmp(x->data, y->data, sizeof(double) * (size_t)(x->nrow * x->ncol)) == 0,
+                          "%s differs between threaded and %s bases", x->key,
+                          k == 1 ? "serial" : "own-table");
+            nnum++;
+        }
     }
-    ck_assert(nnum > 20);
+    ck_assert(nnum > 40);
     ck_assert(res_scalar(r[0], "loadshare_dynamic.s1_max.u_num") > 0);
     ck_assert(gq_results_get(r[0], "loadshare_dynamic.s1_max_reachable_by_isotropic") != NULL);
     ck_assert(gq_results_get(r[0], "loadshare_dynamic.s1_max_reachable_by_aniso50") != NULL);
-    gq_results_free(r[0]);
-    gq_results_free(r[1]);
+    for (int k = 0; k < 3; k++) gq_results_free(r[k]);
     gq_model_free(m);
 }
 END_TEST
