@@ -23,6 +23,7 @@
 
 #include "gq_analysis.h"
 #include "gq_loadshare.h"
+#include "loadshare_box.h"
 
 /* ------------------------------------------------------------- supports */
 
@@ -897,6 +898,15 @@ static ls_fast *ls_fast_alloc(const ls_eval *v, double drop_max)
     return f;
 }
 
+/* The box evaluation's term loop, built for AVX2/AVX-512 as well where the
+** compiler can dispatch at load time (GCC's target_clones; ISO C: no
+** contraction into FMA, so every clone gives the same bits). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#define GQ_HOT_ST __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"), optimize("O3")))
+#else
+#define GQ_HOT_ST
+#endif
+
 typedef struct ls_box {
     double lb;                              /* rigorous: no phase of the box goes below it */
     double c[GQ_ERR_MAX_SOURCES], h[GQ_ERR_MAX_SOURCES];
@@ -954,6 +964,37 @@ static int keep_terms(const ls_fast *f, ls_box *b, const int *pc, int pn)
     return 1;
 }
 
+GQ_HOT_ST void gq_ls_box_terms(int npos, int nk, int na, const int *kof, const double *F, const double *Er,
+                               const double *Ei, double scale, const double (*br)[GQ_ERR_MAX_CLASS],
+                               const double (*bi)[GQ_ERR_MAX_CLASS], const double complex (*u)[GQ_MAX_PLANETS],
+                               const double *h, const double *d2, const double *dsum, const int *restrict pc,
+                               int pn, double *restrict w, double *restrict rise)
+{
+    for (int q0 = 0; q0 < pn;) {
+        int i = pc[q0] / npos, q1 = q0, off = i * npos;
+        while (q1 < pn && pc[q1] < off + npos) q1++;
+        for (int q = q0; q < q1; q++) w[q] = F[pc[q]];
+        for (int k = 0; k < nk; k++) {
+            const double *restrict er = Er + (size_t)k * npos - off, *restrict ei = Ei + (size_t)k * npos - off;
+            double cr = br[i][k], ci = bi[i][k];
+            for (int q = q0; q < q1; q++) w[q] += cr * er[pc[q]] - ci * ei[pc[q]];
+        }
+        for (int q = q0; q < q1; q++) rise[q] = 0;
+        for (int a = 0; a < na; a++) {
+            const double *restrict er = Er + (size_t)kof[a] * npos - off, *restrict ei = Ei + (size_t)kof[a] * npos - off;
+            double ui = cimag(u[a][i]), ur = creal(u[a][i]), ha = h[a];
+            for (int q = q0; q < q1; q++) rise[q] += fabs(ui * er[pc[q]] + ur * ei[pc[q]]) * ha;
+        }
+        double dd = d2[i], ds = dsum[i];
+        for (int q = q0; q < q1; q++) {
+            double r = rise[q] + dd;
+            rise[q] = r > ds ? ds : r;   /* the Lipschitz bound, when it is the smaller */
+            w[q] = w[q] * scale;
+        }
+        q0 = q1;
+    }
+}
+
 static double ls_box_eval(const ls_fast *f, ls_box *b, double parent_lb, double skip_above, const int *pc,
                           int pn)
 {
@@ -993,25 +1034,18 @@ static double ls_box_eval(const ls_fast *f, ls_box *b, double parent_lb, double 
             u[a][i] = f->scale * f->A[a][i] * rot[a];
         }
     }
-    int i = 0;   /* the list is ascending in i npos + p: planet by planet */
+    /* the terms' values w and rises (ls_box_terms), then their maximum, the
+    ** first-order bound and the top list in the list's order */
+    gq_ls_box_terms((int)npos, f->nk, na, f->kof, f->F, f->Er, f->Ei, f->scale, (const double (*)[GQ_ERR_MAX_CLASS])br,
+                    (const double (*)[GQ_ERR_MAX_CLASS])bi, (const double complex (*)[GQ_MAX_PLANETS])u, b->h, d2, dsum,
+                    pc, pn, w, rise);
     for (int q = 0; q < pn; q++) {
-        while (pc[q] >= (i + 1) * (int)npos) i++;
-        long p = pc[q] - i * (int)npos;
-        double x = f->F[pc[q]];
-        for (int k = 0; k < f->nk; k++)
-            x += br[i][k] * f->Er[(size_t)k * npos + p] - bi[i][k] * f->Ei[(size_t)k * npos + p];
-        double s1 = 0;
-        for (int a = 0; a < na; a++) {
-            size_t e = (size_t)f->kof[a] * npos + p;
-            s1 += fabs(cimag(u[a][i]) * f->Er[e] + creal(u[a][i]) * f->Ei[e]) * b->h[a];
-        }
-        double r = s1 + d2[i];
-        if (r > dsum[i]) r = dsum[i];   /* the Lipschitz bound, when it is the smaller */
-        w[q] = x * f->scale;
-        rise[q] = r;
-        if (w[q] > fmax) fmax = w[q];
-        if (w[q] - r > lb) lb = w[q] - r;
-        if (nt < LS_BOX_K || w[q] > topv[nt - 1]) {   /* insertion into the sorted top list */
+        double wq = w[q], l = wq - rise[q];
+        if (wq > fmax) fmax = wq;
+        if (l > lb) lb = l;
+        if (nt < LS_BOX_K || wq > topv[nt - 1]) {   /* insertion into the sorted top list */
+            int i = pc[q] / (int)npos;   /* term i npos + p: planet i, position p */
+            long p = pc[q] - i * (int)npos;
             int at = nt < LS_BOX_K ? nt++ : nt - 1;
             while (at > 0 && topv[at - 1] < w[q]) {
                 topv[at] = topv[at - 1]; topi[at] = topi[at - 1]; topp[at] = topp[at - 1];

@@ -28,6 +28,7 @@
 #include "gq_loadshare.h"
 #include "gq_model.h"
 #include "fixtures.h"
+#include "../../src/analyses/loadshare_box.h"
 
 /* One consistent stage, module 2 mm, z = 18 / 27 / 72, 20 deg (Lin & Parker
 ** order of masses and stiffnesses); hunting period 3 carrier revolutions. */
@@ -722,6 +723,89 @@ static void sym_stage(gq_case *c)
     gqt_stage_18_27_72(&c->stage[0]);
 }
 
+
+/* The box evaluation's term kernel against the plain loop over the terms it
+** replaced (every term's sums in the order of their index), bit for bit, on
+** random data: 3 planets, 4 classes, 6 sources, a random ascending subset of
+** the terms with whole planets missing and planets of a single term. */
+static void box_terms_plain(int npos, int nk, int na, const int *kof, const double *F, const double *Er,
+                            const double *Ei, double scale, double br[][GQ_ERR_MAX_CLASS],
+                            double bi[][GQ_ERR_MAX_CLASS], double complex u[][GQ_MAX_PLANETS], const double *h,
+                            const double *d2, const double *dsum, const int *pc, int pn, double *w, double *rise)
+{
+    int i = 0;
+    for (int q = 0; q < pn; q++) {
+        while (pc[q] >= (i + 1) * npos) i++;
+        long p = pc[q] - i * npos;
+        double x = F[pc[q]];
+        for (int k = 0; k < nk; k++) x += br[i][k] * Er[(size_t)k * npos + p] - bi[i][k] * Ei[(size_t)k * npos + p];
+        double s1 = 0;
+        for (int a = 0; a < na; a++) {
+            size_t e = (size_t)kof[a] * npos + p;
+            s1 += fabs(cimag(u[a][i]) * Er[e] + creal(u[a][i]) * Ei[e]) * h[a];
+        }
+        double r = s1 + d2[i];
+        if (r > dsum[i]) r = dsum[i];
+        w[q] = x * scale;
+        rise[q] = r;
+    }
+}
+
+static double box_rnd(unsigned long long *st)   /* uniform in [-1, 1) (a 64-bit LCG) */
+{
+    *st = *st * 6364136223846793005ull + 1442695040888963407ull;
+    return (double)(*st >> 11) / 9007199254740992.0 * 2.0 - 1.0;
+}
+
+START_TEST(test_box_terms_kernel)
+{
+    enum { NP = 3, NPOS = 37, NK = 4, NA = 6 };
+    unsigned long long st = 0x9E3779B97F4A7C15ull;
+#define RND() box_rnd(&st)
+    double F[NP * NPOS], Er[NK * NPOS], Ei[NK * NPOS], h[NA], d2[NP], dsum[NP];
+    double br[GQ_MAX_PLANETS][GQ_ERR_MAX_CLASS], bi[GQ_MAX_PLANETS][GQ_ERR_MAX_CLASS];
+    double complex u[GQ_ERR_MAX_SOURCES][GQ_MAX_PLANETS];
+    int kof[NA];
+    memset(br, 0, sizeof br);
+    memset(bi, 0, sizeof bi);
+    memset(u, 0, sizeof u);
+    for (int a = 0; a < NP * NPOS; a++) F[a] = 1.0 + 0.1 * RND();
+    for (int a = 0; a < NK * NPOS; a++) { Er[a] = RND(); Ei[a] = RND(); }
+    for (int i = 0; i < NP; i++) {
+        for (int k = 0; k < NK; k++) { br[i][k] = 0.01 * RND(); bi[i][k] = 0.01 * RND(); }
+        d2[i] = 1e-4 * fabs(RND());
+        dsum[i] = 3e-3 * fabs(RND());   /* sometimes below the first-order sum: the Lipschitz branch */
+    }
+    for (int a = 0; a < NA; a++) {
+        kof[a] = a % NK;
+        h[a] = 0.5 * fabs(RND());
+        for (int i = 0; i < NP; i++) {
+            double re = 0.01 * RND(), im = 0.01 * RND();
+            u[a][i] = re + I * im;
+        }
+    }
+    for (int trial = 0; trial < 4; trial++) {
+        int pc[NP * NPOS], pn = 0;
+        for (int q = 0; q < NP * NPOS; q++) {
+            int i = q / NPOS;
+            int keep = trial == 0 ? 1 : trial == 1 ? (i != 1 && RND() > -0.4) : trial == 2 ? q % NPOS == 5 : RND() > 0.8;
+            if (keep) pc[pn++] = q;
+        }
+        double w1[NP * NPOS], r1[NP * NPOS], w2[NP * NPOS], r2[NP * NPOS];
+        box_terms_plain(NPOS, NK, NA, kof, F, Er, Ei, 1.7, br, bi, u, h, d2, dsum, pc, pn, w1, r1);
+        gq_ls_box_terms(NPOS, NK, NA, kof, F, Er, Ei, 1.7, (const double (*)[GQ_ERR_MAX_CLASS])br,
+                        (const double (*)[GQ_ERR_MAX_CLASS])bi, (const double complex (*)[GQ_MAX_PLANETS])u, h, d2,
+                        dsum, pc, pn, w2, r2);
+        int nlip = 0;
+        for (int q = 0; q < pn; q++) nlip += r1[q] == dsum[pc[q] / NPOS];
+        ck_assert_msg(memcmp(w1, w2, sizeof(double) * (size_t)pn) == 0, "trial %d: values differ", trial);
+        ck_assert_msg(memcmp(r1, r2, sizeof(double) * (size_t)pn) == 0, "trial %d: rises differ", trial);
+        if (trial == 0) ck_assert_msg(nlip > 0 && nlip < pn, "both branches of the rise: %d of %d", nlip, pn);
+    }
+#undef RND
+}
+END_TEST
+
 /* The exact upper end and the certified lower end against a dense grid of
 ** two phases (sun and ring, positions coarse so the grid is cheap): hi is
 ** the grid's maximum (attained), lo_outer lies below the grid's minimum and
@@ -1032,6 +1116,7 @@ Suite *suite_loadshare_static(void)
     tcase_add_test(tc, test_single_error_interval);
     tcase_add_test(tc, test_analysis_reachable);
     tcase_add_test(tc, test_torque_fit);
+    tcase_add_test(tc, test_box_terms_kernel);
     tcase_add_test(tc, test_phase_bound_grid);
     tcase_add_test(tc, test_phase_bound_analytic);
     tcase_add_test(tc, test_conditioned_reachable);
