@@ -107,6 +107,8 @@ int gq_cmd_bench(int argc, char **argv)
     for (int i = 1; i + 1 < argc; i++)
         if (strcmp(argv[i], "--dump-sweep") == 0) return gq_bench_dump_sweep(argv[i + 1]);
     FILE *out = stdout;
+    for (int i = 1; i < argc; i++)   /* the load-sharing figures alone (a quick comparison) */
+        if (strcmp(argv[i], "--loadshare") == 0) return gq_bench_loadshare(out) ? 1 : 0;
     fprintf(out, "gearqual %s bench  (one process, wall-clock; peak RSS at the end)\n", GQ_VERSION);
     bench_modal(out, "reference/lin_parker1999/n3");
     bench_modal(out, "reference/xiao2018");

@@ -42,7 +42,7 @@ static void usage(FILE *f)
         "       gearqual fit-torque CASE -o FILE\n"
         "       gearqual diff BASELINE NEW -o OUT\n"
         "       gearqual verify OUT\n"
-        "       gearqual bench\n"
+        "       gearqual bench [--loadshare]\n"
         "       gearqual study plan|run|slurm|merge|status ...   (gearqual study --help)\n"
         "       gearqual --help | --version\n"
         "\n"
