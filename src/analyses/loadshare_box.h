@@ -18,8 +18,10 @@
 **     w[q]    = scale (F + sum_k br[i][k] Er[k][p] - bi[i][k] Ei[k][p])
 **     rise[q] = min(sum_a |Im u_ai Er[kof a][p] + Re u_ai Ei[kof a][p]| h_a + d2[i], dsum[i])
 ** each sum in the order of its index, as a plain loop over q computes it:
-** the kernel's loops run over the classes and sources outside and over one
-** planet's terms inside, so that they vectorise without changing a bit. */
+** the kernel gathers the class phasors of a chunk of one planet's terms once
+** (a source's class is shared by the planets' sources) and runs its loops
+** over the classes and sources outside and over the chunk's terms inside, on
+** contiguous arrays, so that they vectorise without changing a bit. */
 void gq_ls_box_terms(int npos, int nk, int na, const int *kof, const double *F, const double *Er,
                      const double *Ei, double scale, const double (*br)[GQ_ERR_MAX_CLASS],
                      const double (*bi)[GQ_ERR_MAX_CLASS], const double complex (*u)[GQ_MAX_PLANETS],

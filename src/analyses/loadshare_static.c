@@ -639,13 +639,23 @@ static double ls_eval_max(ls_eval *v, const double *phi)
         double complex r = cexp(I * phi[a]);
         for (int i = 0; i < np; i++) B[i][v->cls[a]] += v->As[a][i] * r;
     }
+    /* the classes that act on the stage: a class whose B is 0 for every planet
+    ** adds exactly 0 to every w (E is finite), so leaving it out changes no bit */
+    int ca[GQ_ERR_MAX_CLASS], nca = 0;
+    for (int cl = 0; cl < ncls; cl++) {
+        int any = 0;
+        for (int i = 0; i < np; i++) any |= creal(B[i][cl]) != 0 || cimag(B[i][cl]) != 0;
+        if (any) ca[nca++] = cl;
+    }
     double best = -INFINITY;
     for (long p = 0; p < v->npos; p++) {
         const double complex *E = v->E + (size_t)p * ncls;
         for (int i = 0; i < np; i++) {
             double w = v->W0[i];
-            for (int cl = 0; cl < ncls; cl++)
+            for (int c = 0; c < nca; c++) {
+                int cl = ca[c];
                 w += creal(B[i][cl]) * creal(E[cl]) - cimag(B[i][cl]) * cimag(E[cl]);
+            }
             if (w > best) best = w;
         }
     }
@@ -970,26 +980,35 @@ GQ_HOT_ST void gq_ls_box_terms(int npos, int nk, int na, const int *kof, const d
                                const double *h, const double *d2, const double *dsum, const int *restrict pc,
                                int pn, double *restrict w, double *restrict rise)
 {
+    enum { CH = 128 };   /* terms per chunk: the class phasors at its positions gathered once */
+    double gr[GQ_ERR_MAX_CLASS][CH], gi[GQ_ERR_MAX_CLASS][CH];
     for (int q0 = 0; q0 < pn;) {
+        /* a chunk: terms of one planet (the list is ascending in i npos + p), at most CH */
         int i = pc[q0] / npos, q1 = q0, off = i * npos;
-        while (q1 < pn && pc[q1] < off + npos) q1++;
-        for (int q = q0; q < q1; q++) w[q] = F[pc[q]];
+        while (q1 < pn && q1 - q0 < CH && pc[q1] < off + npos) q1++;
+        int n = q1 - q0;
+        const int *restrict pq = pc + q0;
+        double *restrict wq = w + q0, *restrict rq = rise + q0;
         for (int k = 0; k < nk; k++) {
             const double *restrict er = Er + (size_t)k * npos - off, *restrict ei = Ei + (size_t)k * npos - off;
-            double cr = br[i][k], ci = bi[i][k];
-            for (int q = q0; q < q1; q++) w[q] += cr * er[pc[q]] - ci * ei[pc[q]];
+            for (int a = 0; a < n; a++) { gr[k][a] = er[pq[a]]; gi[k][a] = ei[pq[a]]; }
         }
-        for (int q = q0; q < q1; q++) rise[q] = 0;
-        for (int a = 0; a < na; a++) {
-            const double *restrict er = Er + (size_t)kof[a] * npos - off, *restrict ei = Ei + (size_t)kof[a] * npos - off;
-            double ui = cimag(u[a][i]), ur = creal(u[a][i]), ha = h[a];
-            for (int q = q0; q < q1; q++) rise[q] += fabs(ui * er[pc[q]] + ur * ei[pc[q]]) * ha;
+        for (int a = 0; a < n; a++) wq[a] = F[pq[a]];
+        for (int k = 0; k < nk; k++) {
+            double cr = br[i][k], ci = bi[i][k];
+            for (int a = 0; a < n; a++) wq[a] += cr * gr[k][a] - ci * gi[k][a];
+        }
+        for (int a = 0; a < n; a++) rq[a] = 0;
+        for (int s = 0; s < na; s++) {
+            const double *restrict er = gr[kof[s]], *restrict ei = gi[kof[s]];
+            double ui = cimag(u[s][i]), ur = creal(u[s][i]), hs = h[s];
+            for (int a = 0; a < n; a++) rq[a] += fabs(ui * er[a] + ur * ei[a]) * hs;
         }
         double dd = d2[i], ds = dsum[i];
-        for (int q = q0; q < q1; q++) {
-            double r = rise[q] + dd;
-            rise[q] = r > ds ? ds : r;   /* the Lipschitz bound, when it is the smaller */
-            w[q] = w[q] * scale;
+        for (int a = 0; a < n; a++) {
+            double r = rq[a] + dd;
+            rq[a] = r > ds ? ds : r;   /* the Lipschitz bound, when it is the smaller */
+            wq[a] = wq[a] * scale;
         }
         q0 = q1;
     }
