@@ -1469,17 +1469,27 @@ static void dyn_forces(dyn_eval *v)
     }
 }
 
-/* R(p, e) = sum over the error groups of |P_g| (the triangle inequality),
-** one parametric period: Rt[pp * n_mesh + e]. */
+/* One parametric period by mesh (each mesh's samples contiguous, as the
+** searches read them cycle by cycle): the torque group's force T(pp, e) =
+** Re P_0 at Rt[e np + pp], and R(pp, e) = sum over the error groups of |P_g|
+** (the triangle inequality; summed group by group) at Rt[(n_mesh + e) np + pp]. */
 static double *dyn_bound_table(const ls_basis *b)
 {
-    double *Rt = gq_calloc((size_t)b->np * b->n_mesh, sizeof(double));
+    size_t np = (size_t)b->np, nm = (size_t)b->n_mesh;
+    double *Rt = gq_calloc(2 * np * nm, sizeof(double));
     if (!Rt) return NULL;
-    for (int g = 1; g < b->ng; g++)
-        for (size_t a = 0; a < (size_t)b->np * b->n_mesh; a++) Rt[a] += cabs(b->P[(size_t)g * b->np * b->n_mesh + a]);
+    double *T = Rt, *R = Rt + np * nm;
+    for (size_t pp = 0; pp < np; pp++)
+        for (size_t e = 0; e < nm; e++) T[e * np + pp] = creal(b->P[pp * nm + e]);
+    for (int g = 1; g < b->ng; g++) {
+        const double complex *Pg = b->P + (size_t)g * np * nm;
+        for (size_t pp = 0; pp < np; pp++)
+            for (size_t e = 0; e < nm; e++) R[e * np + pp] += cabs(Pg[pp * nm + e]);
+    }
     return Rt;
 }
-#define dyn_bound_R(b, p, e) (Rt[(size_t)((p) % (b)->np) * (b)->n_mesh + (e)])
+#define dyn_bound_T(b, pp, e) (Rt[(size_t)(e) * (b)->np + (pp)])
+#define dyn_bound_R(b, pp, e) (Rt[((size_t)(b)->n_mesh + (e)) * (b)->np + (pp)])
 
 /* sample range of cycle cy of the stage: [p0, p1) */
 static void cycle_samples(const gq_ls_dynamic_out *o, int j, int cy, long *p0, long *p1)
@@ -1515,12 +1525,12 @@ static int dyn_eval_init(dyn_eval *v, const gq_model *m, const gq_ls_dynamic_out
                 double lmax = -INFINITY;
                 long pp0 = p0 % b->np;   /* p % np, stepped along (no division per sample) */
                 for (long p = p0, pp = pp0; p < p1; p++, pp = pp + 1 == b->np ? 0 : pp + 1) {
-                    double l = creal(b->P[(size_t)pp * b->n_mesh + e]) - s * Rt[(size_t)pp * b->n_mesh + e];
+                    double l = dyn_bound_T(b, pp, e) - s * dyn_bound_R(b, pp, e);
                     if (l > lmax) lmax = l;
                 }
                 v->cstart[((size_t)kind * np + i) * v->ncyc + cy] = (long)n;
                 for (long p = p0, pp = pp0; p < p1; p++, pp = pp + 1 == b->np ? 0 : pp + 1) {
-                    double u = creal(b->P[(size_t)pp * b->n_mesh + e]) + s * Rt[(size_t)pp * b->n_mesh + e];
+                    double u = dyn_bound_T(b, pp, e) + s * dyn_bound_R(b, pp, e);
                     if (u < lmax) continue;
                     if (n == cap) {
                         long *x = realloc(v->cp, 2 * cap * sizeof(long));
@@ -1657,8 +1667,9 @@ static void dyn_outer(const gq_model *m, const gq_ls_dynamic_out *o, const ls_ba
             for (int i = 0; i < np; i++) {
                 int e = a0 + kind * np + i;
                 U[i] = L[i] = -INFINITY;
-                for (long p = p0; p < p1; p++) {
-                    double c = creal(b->P[(size_t)(p % b->np) * b->n_mesh + e]), r = s * dyn_bound_R(b, p, e);
+                long pp0 = p0 % b->np;   /* p % np, stepped along */
+                for (long p = p0, pp = pp0; p < p1; p++, pp = pp + 1 == b->np ? 0 : pp + 1) {
+                    double c = dyn_bound_T(b, pp, e), r = s * dyn_bound_R(b, pp, e);
                     if (c + r > U[i]) U[i] = c + r;
                     if (c - r > L[i]) L[i] = c - r;
                 }
