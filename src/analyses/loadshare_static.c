@@ -25,6 +25,16 @@
 #include "gq_loadshare.h"
 #include "loadshare_box.h"
 
+/* The loops that carry the phase searches' cost (the phase interval's
+** evaluation, the phase bound's box terms), built for AVX2/AVX-512 as well where the
+** compiler can dispatch at load time (GCC's target_clones; ISO C: no
+** contraction into FMA, so every clone gives the same bits). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#define GQ_HOT_ST __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"), optimize("O3")))
+#else
+#define GQ_HOT_ST
+#endif
+
 /* ------------------------------------------------------------- supports */
 
 /* Member whose lateral bearing spring sp is (GQ_MEMBER_*), -1 when sp is not
@@ -585,12 +595,14 @@ typedef struct ls_eval {
     double complex As[GQ_ERR_MAX_SOURCES][GQ_MAX_PLANETS];
     int cls[GQ_ERR_MAX_SOURCES];
     double complex *E;                             /* npos x ncls */
+    double *Ec;                                    /* the same by class: Re, Im of class cl at 2 cl npos, (2 cl + 1) npos */
+    double *wk;                                    /* npos */
     double nu[GQ_ERR_MAX_CLASS];                   /* class rates, rad per input rad */
     double complex Eend[GQ_ERR_MAX_CLASS];         /* E one step after the last position */
     long n_eval;
 } ls_eval;
 
-static void ls_eval_free(ls_eval *v) { if (v) { free(v->E); free(v); } }
+static void ls_eval_free(ls_eval *v) { if (v) { free(v->E); free(v->Ec); free(v->wk); free(v); } }
 
 static ls_eval *ls_eval_alloc(const gq_case *c, const gq_model *m, const gq_ls_static *s,
                               const gq_kinematics *k, const gq_ls_static_cfg *cfg, int j,
@@ -606,8 +618,12 @@ static ls_eval *ls_eval_alloc(const gq_case *c, const gq_model *m, const gq_ls_s
     ls_eval *v = gq_calloc(1, sizeof *v);
     double complex *Df = gq_calloc(blk, sizeof *Df);
     double complex *Ds = gq_calloc(blk * (size_t)(nsrc > 0 ? nsrc : 1), sizeof *Ds);
-    if (v) v->E = gq_calloc((size_t)npos * ncls, sizeof *v->E);
-    if (!v || !v->E || !Df || !Ds) { ls_eval_free(v); free(Df); free(Ds); return NULL; }
+    if (v) {
+        v->E = gq_calloc((size_t)npos * ncls, sizeof *v->E);
+        v->Ec = gq_calloc((size_t)2 * npos * ncls, sizeof *v->Ec);
+        v->wk = gq_calloc((size_t)npos, sizeof *v->wk);
+    }
+    if (!v || !v->E || !v->Ec || !v->wk || !Df || !Ds) { ls_eval_free(v); free(Df); free(Ds); return NULL; }
     v->np = np; v->ncls = ncls; v->nsrc = nsrc; v->npos = npos;
     v->scale = np * c->stage[j].r_s_m / s->torque_sun_Nm[j];
     gq_errors_phasors_split(&cfg->errors, m, k, src, nsrc, Df, Ds);
@@ -630,7 +646,12 @@ static ls_eval *ls_eval_alloc(const gq_case *c, const gq_model *m, const gq_ls_s
     for (int a = 0; a < nsrc; a++) v->cls[a] = src[a].cls;
     for (long p = 0; p < npos; p++) {
         double th_in = 2.0 * GQ_PI * (double)p / ppr / k->carrier[j];
-        for (int cl = 0; cl < ncls; cl++) v->E[(size_t)p * ncls + cl] = cexp(I * k->nu[cl] * th_in);
+        for (int cl = 0; cl < ncls; cl++) {
+            double complex e = cexp(I * k->nu[cl] * th_in);
+            v->E[(size_t)p * ncls + cl] = e;
+            v->Ec[(size_t)2 * cl * npos + p] = creal(e);
+            v->Ec[(size_t)(2 * cl + 1) * npos + p] = cimag(e);
+        }
     }
     for (int cl = 0; cl < ncls; cl++) {
         v->nu[cl] = k->nu[cl];
@@ -642,7 +663,7 @@ static ls_eval *ls_eval_alloc(const gq_case *c, const gq_model *m, const gq_ls_s
 }
 
 /* max over positions and planets of Omega for phases phi[nsrc]. */
-static double ls_eval_max(ls_eval *v, const double *phi)
+GQ_HOT_ST static double ls_eval_max(ls_eval *v, const double *phi)
 {
     double complex B[GQ_MAX_PLANETS][GQ_ERR_MAX_CLASS];
     int np = v->np, ncls = v->ncls;
@@ -651,25 +672,23 @@ static double ls_eval_max(ls_eval *v, const double *phi)
         double complex r = cexp(I * phi[a]);
         for (int i = 0; i < np; i++) B[i][v->cls[a]] += v->As[a][i] * r;
     }
-    /* the classes that act on the stage: a class whose B is 0 for every planet
-    ** adds exactly 0 to every w (E is finite), so leaving it out changes no bit */
-    int ca[GQ_ERR_MAX_CLASS], nca = 0;
-    for (int cl = 0; cl < ncls; cl++) {
-        int any = 0;
-        for (int i = 0; i < np; i++) any |= creal(B[i][cl]) != 0 || cimag(B[i][cl]) != 0;
-        if (any) ca[nca++] = cl;
-    }
+    /* planet by planet, every position at once (v->Ec: E by class; each w
+    ** summed over the classes in order, as position by position); a class
+    ** whose B is 0 adds exactly 0 to every w (E is finite), so leaving it out
+    ** changes no bit. The maximum does not depend on the order. */
     double best = -INFINITY;
-    for (long p = 0; p < v->npos; p++) {
-        const double complex *E = v->E + (size_t)p * ncls;
-        for (int i = 0; i < np; i++) {
-            double w = v->W0[i];
-            for (int c = 0; c < nca; c++) {
-                int cl = ca[c];
-                w += creal(B[i][cl]) * creal(E[cl]) - cimag(B[i][cl]) * cimag(E[cl]);
-            }
-            if (w > best) best = w;
+    long npos = v->npos;
+    for (int i = 0; i < np; i++) {
+        double *w = v->wk;
+        for (long p = 0; p < npos; p++) w[p] = v->W0[i];
+        for (int cl = 0; cl < ncls; cl++) {
+            double br = creal(B[i][cl]), bi = cimag(B[i][cl]);
+            if (br == 0 && bi == 0) continue;
+            const double *er = v->Ec + (size_t)2 * cl * npos, *ei = er + npos;
+            for (long p = 0; p < npos; p++) w[p] += br * er[p] - bi * ei[p];
         }
+        for (long p = 0; p < npos; p++)
+            if (w[p] > best) best = w[p];
     }
     v->n_eval++;
     return best * v->scale;
@@ -919,15 +938,6 @@ static ls_fast *ls_fast_alloc(const ls_eval *v, double drop_max)
     }
     return f;
 }
-
-/* The box evaluation's term loop, built for AVX2/AVX-512 as well where the
-** compiler can dispatch at load time (GCC's target_clones; ISO C: no
-** contraction into FMA, so every clone gives the same bits). */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
-#define GQ_HOT_ST __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"), optimize("O3")))
-#else
-#define GQ_HOT_ST
-#endif
 
 typedef struct ls_box {
     double lb;                              /* rigorous: no phase of the box goes below it */
