@@ -76,6 +76,7 @@ typedef struct gq_check {
     int has_reachable;          /* 1 when the quantity has a reachable set */
     double reachable[2];        /* [lo, hi] of Q_reachable (the hull of its rows) */
     int reachable_parts;        /* disjoint intervals of Q_reachable (a union over support readings); 0 read as 1 */
+    int judge;                  /* GQ_JUDGE_REACHABLE: the verdict is on the reachable set (engine.c) */
     int line;                   /* line in expected.ini */
     char finding[32];           /* id of the open finding a failed check belongs to (gq_review.h), or "" */
     /* mac and subspace checks: MAC of each reference shape (row 0: shape or
@@ -142,6 +143,8 @@ typedef struct gq_checks {
 } gq_checks;
 
 /* One parsed reference entry; kept opaque to everyone but check/ and calibration. */
+enum { GQ_JUDGE_POINT = 0, GQ_JUDGE_REACHABLE = 1 };
+
 typedef struct gq_expected_entry {
     char id[GQ_KEY_LEN];
     int kind;                   /* internal */
@@ -156,6 +159,10 @@ typedef struct gq_expected_entry {
     int pairs[32][2];           /* 0-based orders */
     double rel_tol, abs_tol, min_mac, max_angle_deg, near_hz;
     double excess_over;         /* scalar: baseline of a tolerance on the excess; NaN when not given */
+    int judge;                  /* scalar: GQ_JUDGE_POINT (the value at the case's inputs) or
+                                ** GQ_JUDGE_REACHABLE (the quantity's reachable set over the model
+                                ** class: pass when an admissible input reproduces the reference
+                                ** within the tolerance; engine.c, judge_reachable) */
     int mode;                   /* 0-based, -1 when not given */
     char source[256];
     int role;

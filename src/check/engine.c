@@ -499,6 +499,96 @@ static void reachable(gq_check *c, const gq_results *res)
     }
 }
 
+/* judge = reachable. The quantity depends on inputs the reference never
+** gives (error phases, torque, support reading), so the value at the case's
+** inputs (c->computed) is one admissible choice among many: a correct model
+** of the reference need not reproduce the reference there, and a check on
+** that value alone could fail for a correct model. The check is on the
+** model class instead. With the tolerance band B = [r - t, r + t] (t the
+** check's tolerance in the quantity's unit: rel_tol of the excess, or abs_tol):
+**   PASS  B meets the reached set Q_reachable: an evaluated admissible input
+**         reproduces the reference within the tolerance (the reading and the
+**         inputs reaching the point of B nearest r are named);
+**   FAIL  B misses the rigorous outer bound Q_reachable_outer: no admissible
+**         input reproduces it -- a finding about the reference;
+**   FAIL  undecided: B misses the reached set, meets the outer bound (or no
+**         outer bound is published).
+** No reachable set: ERROR, never a silent verdict. The verdict at the case's
+** own inputs is kept in the note. */
+static void judge_reachable(gq_check *c, const gq_expected_entry *x, const gq_results *res)
+{
+    if (c->verdict == GQ_VERDICT_ERROR) return;
+    int point_pass = c->verdict == GQ_VERDICT_PASS;
+    char key[GQ_KEY_LEN + 32], okey[GQ_KEY_LEN + 32];
+    snprintf(key, sizeof key, "%s_reachable", c->quantity);
+    snprintf(okey, sizeof okey, "%s_reachable_outer", c->quantity);
+    const double *iv = NULL, *ov = NULL;
+    int k = intervals_of(gq_results_get(res, key), &iv);
+    if (k < 1) {
+        error_check(c, "judge = reachable, but the results hold no reachable set of the quantity");
+        return;
+    }
+    int ko = intervals_of(gq_results_get(res, okey), &ov);
+    double r = c->reference, base = isnan(x->excess_over) ? 0.0 : x->excess_over;
+    double t = fmax(x->rel_tol * fabs(r - base), x->abs_tol);
+    double blo = r - t, bhi = r + t;
+    c->has_reachable = 1;
+    c->reachable[0] = iv[0];
+    c->reachable[1] = iv[2 * k - 1];
+    c->reachable_parts = k;
+    size_t tl = strlen(c->tol_desc);
+    snprintf(c->tol_desc + tl, sizeof c->tol_desc - tl, ", on the reachable set");
+    /* the point of B nearest r that the reached set holds, if any */
+    double near = NAN;
+    for (int a = 0; a < k; a++) {
+        double lo = iv[2 * a], hi = iv[2 * a + 1];
+        if (hi < blo || lo > bhi) continue;
+        double p = r < lo ? lo : r > hi ? hi : r;
+        if (isnan(near) || fabs(p - r) < fabs(near - r)) near = p;
+    }
+    int meets_outer = 0;
+    for (int a = 0; a < ko; a++)
+        if (!(ov[2 * a + 1] < blo || ov[2 * a] > bhi)) meets_outer = 1;
+    char buf[1200], itx[160], otx[160];
+    intervals_text(iv, k, itx, sizeof itx);
+    if (ko > 0) intervals_text(ov, ko, otx, sizeof otx);
+    else snprintf(otx, sizeof otx, "(none published)");
+    if (!isnan(near)) {
+        char names[160], inputs[400];
+        c->verdict = GQ_VERDICT_PASS;
+        if (readings_reaching(res, c->quantity, near, names, sizeof names, inputs, sizeof inputs) > 0)
+            snprintf(buf, sizeof buf, "judged on the reachable set: the band [%.6g, %.6g] meets the reached "
+                     "%s; support reading %s reaches %.6g: %s", blo, bhi, itx, names, near, inputs);
+        else
+            snprintf(buf, sizeof buf, "judged on the reachable set: the band [%.6g, %.6g] meets the reached "
+                     "%s at %.6g", blo, bhi, itx, near);
+    } else if (!meets_outer && ko > 0) {
+        c->verdict = GQ_VERDICT_FAIL;
+        snprintf(buf, sizeof buf, "judged on the reachable set: a finding about the reference: no admissible "
+                 "input reproduces it (the band [%.6g, %.6g] misses the rigorous outer bound %s; reached %s)",
+                 blo, bhi, otx, itx);
+    } else {
+        c->verdict = GQ_VERDICT_FAIL;
+        snprintf(buf, sizeof buf, "judged on the reachable set: undecided: the band [%.6g, %.6g] misses the "
+                 "reached %s but meets the rigorous outer bound %s", blo, bhi, itx, otx);
+    }
+    note_add(c, buf);
+    snprintf(buf, sizeof buf, "; at the case's inputs %.6g, %s the tolerance", c->computed,
+             point_pass ? "inside" : "outside");
+    note_add(c, buf);
+    char ckey[GQ_KEY_LEN + 32];
+    const char *dot = strchr(c->quantity, '.');
+    if (dot && (size_t)(dot - c->quantity) < sizeof ckey - 24) {
+        snprintf(ckey, sizeof ckey, "%.*s.reachable_condition", (int)(dot - c->quantity), c->quantity);
+        const gq_value *cv = gq_results_get(res, ckey);
+        if (cv && cv->text) {
+            snprintf(buf, sizeof buf, "; admissible: the inputs that reproduce the calibration target (%s)",
+                     ckey);
+            note_add(c, buf);
+        }
+    }
+}
+
 /* ---- scalar ------------------------------------------------------------ */
 
 static int run_scalar(const gq_expected_entry *x, const gq_results *res, gq_checks *k)
@@ -527,7 +617,9 @@ static int run_scalar(const gq_expected_entry *x, const gq_results *res, gq_chec
                    v->ncol, row, col);
     if (x->row >= 0 || x->col >= 0) note(c, "element (%d, %d) of %d x %d", row + 1, col + 1,
                                          v->nrow, v->ncol);
+    else if (x->judge == GQ_JUDGE_REACHABLE) judge_reachable(c, x, res);
     else reachable(c, res);
+    c->judge = x->judge;
     return GQ_OK;
 shape:
     note(c, "%s is %d x %d: give row and col (1-based)", x->quantity, v->nrow, v->ncol);

@@ -12,7 +12,10 @@
 ** Keys by kind (SI or the key's unit suffix; [..] optional):
 **   common:       kind, source, [quantity], [analysis], [role], [unit]
 **   scalar:       quantity, value, rel_tol and/or abs_tol, [row], [col],
-**                 [excess_over] (rel_tol then relative to value - excess_over)
+**                 [excess_over] (rel_tol then relative to value - excess_over),
+**                 [judge] point (default: the value at the case's inputs) or
+**                 reachable (the reachable set over the model class's unknown
+**                 inputs, Q_reachable and Q_reachable_outer; engine.c)
 **   freqset:      values (Hz, ascending, >= 0), rel_tol, [abs_tol] (required
 **                 when a value is 0), [pairs]; quantity default
 **                 modal.frequencies_hz
@@ -41,7 +44,7 @@ static const char *const KINDS[] = { "scalar", "freqset", "multiplicity", "mac",
 static const char *const COMMON_KEYS[] = { "kind", "source", "quantity", "analysis", "role",
                                            "unit", "u_ref", NULL };
 static const char *const KIND_KEYS[][16] = {
-    { "value", "rel_tol", "abs_tol", "row", "col", "excess_over", NULL },
+    { "value", "rel_tol", "abs_tol", "row", "col", "excess_over", "judge", NULL },
     { "values", "values_hz", "values_Hz", "rel_tol", "abs_tol", "abs_tol_hz", "abs_tol_Hz",
       "pairs", NULL },
     { "pairs", NULL },
@@ -57,6 +60,7 @@ static int in_list(const char *const *list, const char *key)
     return 0;
 }
 
+static const char *const JUDGES[] = { "point", "reachable", NULL };   /* GQ_JUDGE_* order */
 static const char *const ROLES[] = { "prediction", "calibration", "crosscheck", "benchmark", NULL };  /* GQ_ROLE_* order */
 static const char *const DEFAULT_QUANTITY[] = {
     NULL, "modal.frequencies_hz", "modal.multiplicity", "modal.shapes_unit", "modal.shapes_unit"
@@ -307,6 +311,10 @@ static int parse_entry(gq_ini *ini, const char *sec, gq_expected_entry *x, gq_er
         x->row = r - 1;
         if ((rc = gq_ini_get_int(ini, sec, "col", 0, 1, 100000000, 0, &r, err))) return rc;
         x->col = r - 1;
+        if ((rc = gq_ini_get_choice(ini, sec, "judge", 0, JUDGES, GQ_JUDGE_POINT, &x->judge, err))) return rc;
+        if (x->judge == GQ_JUDGE_REACHABLE && (x->row >= 0 || x->col >= 0))
+            return in_err(err, ini, sec, "judge",
+                          "judge = reachable%s takes a whole scalar quantity (its Q_reachable), not an element", "");
         break;
     }
     case GQ_XK_FREQSET: {

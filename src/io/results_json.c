@@ -229,6 +229,8 @@ static json_t *check_json(jb *b, const gq_check *c)
         /* the hull of a union of disjoint intervals (support readings): how many */
         if (c->reachable_parts > 1) set(b, o, "reachable_parts", chk(b, json_integer(c->reachable_parts)));
     }
+    /* the verdict was taken on the reachable set (expected.ini judge = reachable) */
+    if (c->judge == GQ_JUDGE_REACHABLE) set(b, o, "judge", jstr(b, "reachable"));
     set(b, o, "deviation", jnum(b, c->deviation));
     set(b, o, "tolerance", jnum(b, c->tolerance));
     set(b, o, "tol_desc", jstr(b, c->tol_desc));

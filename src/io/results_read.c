@@ -239,6 +239,8 @@ static int read_checks(json_t *arr, gq_checks *k, const char *path, gq_error *er
             c->has_reachable = 1;
         json_t *rp = json_object_get(o, "reachable_parts");
         if (c->has_reachable && json_is_integer(rp)) c->reachable_parts = (int)json_integer_value(rp);
+        const char *jd = json_string_value(json_object_get(o, "judge"));
+        c->judge = jd && strcmp(jd, "reachable") == 0 ? GQ_JUDGE_REACHABLE : GQ_JUDGE_POINT;
         const char *role = json_string_value(json_object_get(o, "role"));
         c->role = gq_check_role_of(role);
         if (c->role < 0) c->role = GQ_ROLE_PREDICTION;

@@ -227,6 +227,132 @@ START_TEST(test_reachable_over_readings)
 }
 END_TEST
 
+/* judge = reachable: the verdict on the model class. Reference 1.0091 with
+** 20 % of its excess: the band [1.00728, 1.01092]. */
+static const char *JUDGED =
+    "[lsc]\n"
+    "kind = scalar\n"
+    "quantity = ls.s2_max\n"
+    "value = 1.0091\n"
+    "excess_over = 1\n"
+    "rel_tol = 0.2\n"
+    "judge = reachable\n"
+    "source = test\n";
+
+static gq_checks *judged(double computed, const double *reach, int k, const double *outer, int ko,
+                         int with_reading)
+{
+    gq_error err;
+    gq_expected *x = parse(JUDGED, GQ_OK, &err);
+    ck_assert_int_eq(x->e[0].judge, GQ_JUDGE_REACHABLE);
+    gq_results *r = gq_results_alloc();
+    static const char *const cols[2] = {"lo", "hi"};
+    ck_assert_int_eq(gq_results_put_scalar(r, "ls.s2_max", "-", computed, &err), GQ_OK);
+    if (reach)
+        ck_assert_int_eq(gq_results_put(r, "ls.s2_max_reachable", "-", "", k, 2, reach, cols, NULL, &err), GQ_OK);
+    if (outer)
+        ck_assert_int_eq(gq_results_put(r, "ls.s2_max_reachable_outer", "-", "", ko, 2, outer, cols, NULL, &err),
+                         GQ_OK);
+    if (with_reading) {
+        gq_results_put_vector(r, "ls.s2_max_reachable_by_soft", "-", 2, reach, &err);
+        gq_results_put_text(r, "ls.s2_max_reachable_argmin_by_soft", "soft lo", &err);
+        gq_results_put_text(r, "ls.s2_max_reachable_argmax_by_soft", "soft hi", &err);
+    }
+    gq_checks *kk = NULL;
+    ck_assert_int_eq(gq_check_run(x, r, NULL, &kk, &err), GQ_OK);
+    gq_results_free(r);
+    gq_expected_free(x);
+    return kk;
+}
+
+START_TEST(test_judge_reachable)
+{
+    double outer[2] = {1.0, 1.06};
+    /* the case's value is far off (1.03: outside the band), but a reached
+    ** value lies in the band: PASS, the reading that reaches the band's point
+    ** nearest the reference named, the point verdict kept in the note */
+    double in[2] = {1.0105, 1.05};
+    gq_checks *k = judged(1.03, in, 1, outer, 1, 1);
+    const gq_check *c = &k->c[0];
+    ck_assert_int_eq(c->verdict, GQ_VERDICT_PASS);
+    ck_assert_int_eq(c->judge, GQ_JUDGE_REACHABLE);
+    ck_assert_double_eq(c->computed, 1.03);
+    ck_assert_msg(strstr(c->note, "meets the reached") && strstr(c->note, "support reading soft reaches 1.0105") &&
+                  strstr(c->note, "minimum at soft lo") && strstr(c->note, "at the case's inputs 1.03, outside"),
+                  "%s", c->note);
+    ck_assert_ptr_nonnull(strstr(c->tol_desc, "on the reachable set"));
+    gq_checks_free(k);
+
+    /* the reference itself reached: the reading reaches r itself */
+    double wide[2] = {1.005, 1.05};
+    k = judged(1.03, wide, 1, outer, 1, 1);
+    ck_assert_int_eq(k->c[0].verdict, GQ_VERDICT_PASS);
+    ck_assert_msg(strstr(k->c[0].note, "reaches 1.0091"), "%s", k->c[0].note);
+    gq_checks_free(k);
+
+    /* the band misses the reached set and the rigorous outer bound: a
+    ** finding about the reference (just above the band's 1.01092) */
+    double hi[2] = {1.0112, 1.05}, ohi[2] = {1.01093, 1.06};
+    k = judged(1.03, hi, 1, ohi, 1, 0);
+    ck_assert_int_eq(k->c[0].verdict, GQ_VERDICT_FAIL);
+    ck_assert_msg(strstr(k->c[0].note, "a finding about the reference"), "%s", k->c[0].note);
+    gq_checks_free(k);
+
+    /* misses the reached set, meets the outer bound: undecided */
+    k = judged(1.03, hi, 1, outer, 1, 0);
+    ck_assert_int_eq(k->c[0].verdict, GQ_VERDICT_FAIL);
+    ck_assert_msg(strstr(k->c[0].note, "undecided"), "%s", k->c[0].note);
+    gq_checks_free(k);
+
+    /* no outer bound published: a miss of the reached set is undecided, never
+    ** a finding */
+    k = judged(1.03, hi, 1, NULL, 0, 0);
+    ck_assert_int_eq(k->c[0].verdict, GQ_VERDICT_FAIL);
+    ck_assert_msg(strstr(k->c[0].note, "undecided"), "%s", k->c[0].note);
+    gq_checks_free(k);
+
+    /* a union of readings with a gap that holds the band: the band misses
+    ** both parts; their outer bounds' gap holds it too: about the reference */
+    double parts[4] = {1.0, 1.006, 1.012, 1.05}, oparts[4] = {1.0, 1.007, 1.0111, 1.06};
+    k = judged(1.03, parts, 2, oparts, 2, 0);
+    ck_assert_int_eq(k->c[0].verdict, GQ_VERDICT_FAIL);
+    ck_assert_msg(strstr(k->c[0].note, "a finding about the reference"), "%s", k->c[0].note);
+    gq_checks_free(k);
+    /* ... and the part below reaching into the band passes */
+    double parts2[4] = {1.0, 1.0075, 1.012, 1.05};
+    k = judged(1.03, parts2, 2, oparts, 2, 0);
+    ck_assert_int_eq(k->c[0].verdict, GQ_VERDICT_PASS);
+    ck_assert_msg(strstr(k->c[0].note, "at 1.0075"), "%s", k->c[0].note);
+    gq_checks_free(k);
+
+    /* no reachable set at all: the check cannot be judged -- an ERROR,
+    ** never a PASS on the point value */
+    k = judged(1.0091, NULL, 0, NULL, 0, 0);
+    ck_assert_int_eq(k->c[0].verdict, GQ_VERDICT_ERROR);
+    gq_checks_free(k);
+}
+END_TEST
+
+START_TEST(test_judge_parse)
+{
+    gq_error err;
+    /* an unknown judge word, and judge = reachable on one element */
+    const char *bad = "[a]\nkind = scalar\nquantity = ls.q\nvalue = 1.1\nrel_tol = 0.1\njudge = hull\nsource = t\n";
+    gq_expected *x = parse(bad, GQ_EINPUT, &err);
+    ck_assert_ptr_null(x);
+    ck_assert_msg(strstr(err.key, "judge") && err.line > 0, "%s line %d", err.key, err.line);
+    const char *elem = "[a]\nkind = scalar\nquantity = ls.q\nvalue = 1.1\nrel_tol = 0.1\nrow = 1\njudge = reachable\n"
+                       "source = t\n";
+    x = parse(elem, GQ_EINPUT, &err);
+    ck_assert_ptr_null(x);
+    ck_assert_ptr_nonnull(strstr(err.key, "judge"));
+    /* default: point */
+    x = parse(LSC, GQ_OK, &err);
+    ck_assert_int_eq(x->e[0].judge, GQ_JUDGE_POINT);
+    gq_expected_free(x);
+}
+END_TEST
+
 START_TEST(test_reachable_in_results_json)
 {
     double in[2] = {1.002, 1.05};
@@ -270,6 +396,8 @@ Suite *suite_check_excess(void)
     tcase_add_test(tc, test_reachable_notes);
     tcase_add_test(tc, test_reachable_over_readings);
     tcase_add_test(tc, test_reachable_in_results_json);
+    tcase_add_test(tc, test_judge_reachable);
+    tcase_add_test(tc, test_judge_parse);
     suite_add_tcase(s, tc);
     return s;
 }
