@@ -23,6 +23,17 @@
 
 #include "gq_analysis.h"
 #include "gq_loadshare.h"
+#include "loadshare_box.h"
+
+/* The loops that carry the phase searches' cost (the phase interval's
+** evaluation, the phase bound's box terms), built for AVX2/AVX-512 as well where the
+** compiler can dispatch at load time (GCC's target_clones; ISO C: no
+** contraction into FMA, so every clone gives the same bits). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#define GQ_HOT_ST __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"), optimize("O3")))
+#else
+#define GQ_HOT_ST
+#endif
 
 /* ------------------------------------------------------------- supports */
 
@@ -584,12 +595,14 @@ typedef struct ls_eval {
     double complex As[GQ_ERR_MAX_SOURCES][GQ_MAX_PLANETS];
     int cls[GQ_ERR_MAX_SOURCES];
     double complex *E;                             /* npos x ncls */
+    double *Ec;                                    /* the same by class: Re, Im of class cl at 2 cl npos, (2 cl + 1) npos */
+    double *wk;                                    /* npos */
     double nu[GQ_ERR_MAX_CLASS];                   /* class rates, rad per input rad */
     double complex Eend[GQ_ERR_MAX_CLASS];         /* E one step after the last position */
     long n_eval;
 } ls_eval;
 
-static void ls_eval_free(ls_eval *v) { if (v) { free(v->E); free(v); } }
+static void ls_eval_free(ls_eval *v) { if (v) { free(v->E); free(v->Ec); free(v->wk); free(v); } }
 
 static ls_eval *ls_eval_alloc(const gq_case *c, const gq_model *m, const gq_ls_static *s,
                               const gq_kinematics *k, const gq_ls_static_cfg *cfg, int j,
@@ -605,8 +618,12 @@ static ls_eval *ls_eval_alloc(const gq_case *c, const gq_model *m, const gq_ls_s
     ls_eval *v = gq_calloc(1, sizeof *v);
     double complex *Df = gq_calloc(blk, sizeof *Df);
     double complex *Ds = gq_calloc(blk * (size_t)(nsrc > 0 ? nsrc : 1), sizeof *Ds);
-    if (v) v->E = gq_calloc((size_t)npos * ncls, sizeof *v->E);
-    if (!v || !v->E || !Df || !Ds) { ls_eval_free(v); free(Df); free(Ds); return NULL; }
+    if (v) {
+        v->E = gq_calloc((size_t)npos * ncls, sizeof *v->E);
+        v->Ec = gq_calloc((size_t)2 * npos * ncls, sizeof *v->Ec);
+        v->wk = gq_calloc((size_t)npos, sizeof *v->wk);
+    }
+    if (!v || !v->E || !v->Ec || !v->wk || !Df || !Ds) { ls_eval_free(v); free(Df); free(Ds); return NULL; }
     v->np = np; v->ncls = ncls; v->nsrc = nsrc; v->npos = npos;
     v->scale = np * c->stage[j].r_s_m / s->torque_sun_Nm[j];
     gq_errors_phasors_split(&cfg->errors, m, k, src, nsrc, Df, Ds);
@@ -629,7 +646,12 @@ static ls_eval *ls_eval_alloc(const gq_case *c, const gq_model *m, const gq_ls_s
     for (int a = 0; a < nsrc; a++) v->cls[a] = src[a].cls;
     for (long p = 0; p < npos; p++) {
         double th_in = 2.0 * GQ_PI * (double)p / ppr / k->carrier[j];
-        for (int cl = 0; cl < ncls; cl++) v->E[(size_t)p * ncls + cl] = cexp(I * k->nu[cl] * th_in);
+        for (int cl = 0; cl < ncls; cl++) {
+            double complex e = cexp(I * k->nu[cl] * th_in);
+            v->E[(size_t)p * ncls + cl] = e;
+            v->Ec[(size_t)2 * cl * npos + p] = creal(e);
+            v->Ec[(size_t)(2 * cl + 1) * npos + p] = cimag(e);
+        }
     }
     for (int cl = 0; cl < ncls; cl++) {
         v->nu[cl] = k->nu[cl];
@@ -641,7 +663,7 @@ static ls_eval *ls_eval_alloc(const gq_case *c, const gq_model *m, const gq_ls_s
 }
 
 /* max over positions and planets of Omega for phases phi[nsrc]. */
-static double ls_eval_max(ls_eval *v, const double *phi)
+GQ_HOT_ST static double ls_eval_max(ls_eval *v, const double *phi)
 {
     double complex B[GQ_MAX_PLANETS][GQ_ERR_MAX_CLASS];
     int np = v->np, ncls = v->ncls;
@@ -650,15 +672,23 @@ static double ls_eval_max(ls_eval *v, const double *phi)
         double complex r = cexp(I * phi[a]);
         for (int i = 0; i < np; i++) B[i][v->cls[a]] += v->As[a][i] * r;
     }
+    /* planet by planet, every position at once (v->Ec: E by class; each w
+    ** summed over the classes in order, as position by position); a class
+    ** whose B is 0 adds exactly 0 to every w (E is finite), so leaving it out
+    ** changes no bit. The maximum does not depend on the order. */
     double best = -INFINITY;
-    for (long p = 0; p < v->npos; p++) {
-        const double complex *E = v->E + (size_t)p * ncls;
-        for (int i = 0; i < np; i++) {
-            double w = v->W0[i];
-            for (int cl = 0; cl < ncls; cl++)
-                w += creal(B[i][cl]) * creal(E[cl]) - cimag(B[i][cl]) * cimag(E[cl]);
-            if (w > best) best = w;
+    long npos = v->npos;
+    for (int i = 0; i < np; i++) {
+        double *w = v->wk;
+        for (long p = 0; p < npos; p++) w[p] = v->W0[i];
+        for (int cl = 0; cl < ncls; cl++) {
+            double br = creal(B[i][cl]), bi = cimag(B[i][cl]);
+            if (br == 0 && bi == 0) continue;
+            const double *er = v->Ec + (size_t)2 * cl * npos, *ei = er + npos;
+            for (long p = 0; p < npos; p++) w[p] += br * er[p] - bi * ei[p];
         }
+        for (long p = 0; p < npos; p++)
+            if (w[p] > best) best = w[p];
     }
     v->n_eval++;
     return best * v->scale;
@@ -966,6 +996,46 @@ static int keep_terms(const ls_fast *f, ls_box *b, const int *pc, int pn)
     return 1;
 }
 
+GQ_HOT_ST void gq_ls_box_terms(int npos, int nk, int na, const int *kof, const double *F, const double *Er,
+                               const double *Ei, double scale, const double (*br)[GQ_ERR_MAX_CLASS],
+                               const double (*bi)[GQ_ERR_MAX_CLASS], const double complex (*u)[GQ_MAX_PLANETS],
+                               const double *h, const double *d2, const double *dsum, const int *restrict pc,
+                               int pn, double *restrict w, double *restrict rise)
+{
+    enum { CH = 128 };   /* terms per chunk: the class phasors at its positions gathered once */
+    double gr[GQ_ERR_MAX_CLASS][CH], gi[GQ_ERR_MAX_CLASS][CH];
+    for (int q0 = 0; q0 < pn;) {
+        /* a chunk: terms of one planet (the list is ascending in i npos + p), at most CH */
+        int i = pc[q0] / npos, q1 = q0, off = i * npos;
+        while (q1 < pn && q1 - q0 < CH && pc[q1] < off + npos) q1++;
+        int n = q1 - q0;
+        const int *restrict pq = pc + q0;
+        double *restrict wq = w + q0, *restrict rq = rise + q0;
+        for (int k = 0; k < nk; k++) {
+            const double *restrict er = Er + (size_t)k * npos - off, *restrict ei = Ei + (size_t)k * npos - off;
+            for (int a = 0; a < n; a++) { gr[k][a] = er[pq[a]]; gi[k][a] = ei[pq[a]]; }
+        }
+        for (int a = 0; a < n; a++) wq[a] = F[pq[a]];
+        for (int k = 0; k < nk; k++) {
+            double cr = br[i][k], ci = bi[i][k];
+            for (int a = 0; a < n; a++) wq[a] += cr * gr[k][a] - ci * gi[k][a];
+        }
+        for (int a = 0; a < n; a++) rq[a] = 0;
+        for (int s = 0; s < na; s++) {
+            const double *restrict er = gr[kof[s]], *restrict ei = gi[kof[s]];
+            double ui = cimag(u[s][i]), ur = creal(u[s][i]), hs = h[s];
+            for (int a = 0; a < n; a++) rq[a] += fabs(ui * er[a] + ur * ei[a]) * hs;
+        }
+        double dd = d2[i], ds = dsum[i];
+        for (int a = 0; a < n; a++) {
+            double r = rq[a] + dd;
+            rq[a] = r > ds ? ds : r;   /* the Lipschitz bound, when it is the smaller */
+            wq[a] = wq[a] * scale;
+        }
+        q0 = q1;
+    }
+}
+
 static double ls_box_eval(const ls_fast *f, ls_box *b, double parent_lb, double skip_above, const int *pc,
                           int pn)
 {
@@ -1005,25 +1075,18 @@ static double ls_box_eval(const ls_fast *f, ls_box *b, double parent_lb, double 
             u[a][i] = f->scale * f->A[a][i] * rot[a];
         }
     }
-    int i = 0;   /* the list is ascending in i npos + p: planet by planet */
+    /* the terms' values w and rises (ls_box_terms), then their maximum, the
+    ** first-order bound and the top list in the list's order */
+    gq_ls_box_terms((int)npos, f->nk, na, f->kof, f->F, f->Er, f->Ei, f->scale, (const double (*)[GQ_ERR_MAX_CLASS])br,
+                    (const double (*)[GQ_ERR_MAX_CLASS])bi, (const double complex (*)[GQ_MAX_PLANETS])u, b->h, d2, dsum,
+                    pc, pn, w, rise);
     for (int q = 0; q < pn; q++) {
-        while (pc[q] >= (i + 1) * (int)npos) i++;
-        long p = pc[q] - i * (int)npos;
-        double x = f->F[pc[q]];
-        for (int k = 0; k < f->nk; k++)
-            x += br[i][k] * f->Er[(size_t)k * npos + p] - bi[i][k] * f->Ei[(size_t)k * npos + p];
-        double s1 = 0;
-        for (int a = 0; a < na; a++) {
-            size_t e = (size_t)f->kof[a] * npos + p;
-            s1 += fabs(cimag(u[a][i]) * f->Er[e] + creal(u[a][i]) * f->Ei[e]) * b->h[a];
-        }
-        double r = s1 + d2[i];
-        if (r > dsum[i]) r = dsum[i];   /* the Lipschitz bound, when it is the smaller */
-        w[q] = x * f->scale;
-        rise[q] = r;
-        if (w[q] > fmax) fmax = w[q];
-        if (w[q] - r > lb) lb = w[q] - r;
-        if (nt < LS_BOX_K || w[q] > topv[nt - 1]) {   /* insertion into the sorted top list */
+        double wq = w[q], l = wq - rise[q];
+        if (wq > fmax) fmax = wq;
+        if (l > lb) lb = l;
+        if (nt < LS_BOX_K || wq > topv[nt - 1]) {   /* insertion into the sorted top list */
+            int i = pc[q] / (int)npos;   /* term i npos + p: planet i, position p */
+            long p = pc[q] - i * (int)npos;
             int at = nt < LS_BOX_K ? nt++ : nt - 1;
             while (at > 0 && topv[at - 1] < w[q]) {
                 topv[at] = topv[at - 1]; topi[at] = topi[at - 1]; topp[at] = topp[at - 1];
