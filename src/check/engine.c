@@ -409,6 +409,20 @@ static int readings_excluding(const gq_results *res, const char *quantity, doubl
     return found;
 }
 
+/* A model class conditioned on a calibration (the analysis' reachable_condition):
+** admissible means reproducing its target, and the note says so. */
+static void note_condition(gq_check *c, const gq_results *res)
+{
+    char ckey[GQ_KEY_LEN + 32], buf[GQ_KEY_LEN + 160];
+    const char *dot = strchr(c->quantity, '.');
+    if (!dot || (size_t)(dot - c->quantity) >= sizeof ckey - 24) return;
+    snprintf(ckey, sizeof ckey, "%.*s.reachable_condition", (int)(dot - c->quantity), c->quantity);
+    const gq_value *cv = gq_results_get(res, ckey);
+    if (!cv || !cv->text) return;
+    snprintf(buf, sizeof buf, "; admissible: the inputs that reproduce the calibration target (%s)", ckey);
+    note_add(c, buf);
+}
+
 /* The reachable set of the check's quantity (Q_reachable: a 2-vector, or a
 ** k x 2 table of disjoint intervals over support readings), when the results
 ** hold one: its hull copied into the check, and the note says what a FAIL
@@ -473,19 +487,7 @@ static void reachable(gq_check *c, const gq_results *res)
     }
     if (c->note[0]) note_add(c, "; ");
     note_add(c, buf);
-    /* a model class conditioned on a calibration (the analysis' reachable_condition):
-    ** admissible means reproducing its target, and the note says so */
-    char ckey[GQ_KEY_LEN + 32];
-    const char *dot = strchr(c->quantity, '.');
-    if (dot && (size_t)(dot - c->quantity) < sizeof ckey - 24) {
-        snprintf(ckey, sizeof ckey, "%.*s.reachable_condition", (int)(dot - c->quantity), c->quantity);
-        const gq_value *cv = gq_results_get(res, ckey);
-        if (cv && cv->text) {
-            snprintf(buf, sizeof buf, "; admissible: the inputs that reproduce the calibration target (%s)",
-                     ckey);
-            note_add(c, buf);
-        }
-    }
+    note_condition(c, res);
     /* inside the model class but outside the phase interval at the case's
     ** other inputs (e.g. a calibrated torque): no phase alone reaches it */
     snprintf(key, sizeof key, "%s_phase_interval", c->quantity);
@@ -572,21 +574,12 @@ static void judge_reachable(gq_check *c, const gq_expected_entry *x, const gq_re
         snprintf(buf, sizeof buf, "judged on the reachable set: undecided: the band [%.6g, %.6g] misses the "
                  "reached %s but meets the rigorous outer bound %s", blo, bhi, itx, otx);
     }
+    if (c->note[0]) note_add(c, "; ");
     note_add(c, buf);
     snprintf(buf, sizeof buf, "; at the case's inputs %.6g, %s the tolerance", c->computed,
              point_pass ? "inside" : "outside");
     note_add(c, buf);
-    char ckey[GQ_KEY_LEN + 32];
-    const char *dot = strchr(c->quantity, '.');
-    if (dot && (size_t)(dot - c->quantity) < sizeof ckey - 24) {
-        snprintf(ckey, sizeof ckey, "%.*s.reachable_condition", (int)(dot - c->quantity), c->quantity);
-        const gq_value *cv = gq_results_get(res, ckey);
-        if (cv && cv->text) {
-            snprintf(buf, sizeof buf, "; admissible: the inputs that reproduce the calibration target (%s)",
-                     ckey);
-            note_add(c, buf);
-        }
-    }
+    note_condition(c, res);
 }
 
 /* ---- scalar ------------------------------------------------------------ */
