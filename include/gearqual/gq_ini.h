@@ -89,6 +89,14 @@ int gq_ini_add(gq_ini *ini, const char *section, const char *key,
 /* Set section.key to value (replace the value, or add the entry at line 0):
 ** command-line overrides of case keys. */
 int gq_ini_set(gq_ini *ini, const char *section, const char *key, const char *value, gq_error *err);
+/* The text of an ini file with the first line "key = ..." of [section]
+** (key any of the NULL-terminated spellings in keys, matched whole) replaced
+** by "key = value   ; comment", the line's indentation and key spelling kept,
+** into *out (malloc'd; NULL when no such line: *found = 0). What the fit
+** commands use to write one fitted value back into a case's model.ini with
+** every other byte of the file unchanged. GQ_OK or GQ_ENOMEM. */
+int gq_ini_text_set_line(const char *text, const char *section, const char *const *keys, const char *value,
+                         const char *comment, char **out, int *found, gq_error *err);
 /* Add a section header record (so an empty or unknown section is seen). */
 int gq_ini_add_section(gq_ini *ini, const char *section, int line, gq_error *err);
 

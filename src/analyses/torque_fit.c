@@ -16,12 +16,12 @@
 ** torque is verified by a second factorisation and sweep at T.
 ** Pure: no I/O.
 */
-#include <ctype.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "gq_ini.h"
 #include "gq_loadshare.h"
 
 /* Stage coefficient at the case's torque (or at torque_Nm when > 0). */
@@ -80,53 +80,16 @@ int gq_ls_torque_fit_run(const gq_case *c, const gq_model *m, const gq_ls_static
 
 /* ------------------------------------------------------------- ini text */
 
-static int is_torque_key(const char *k, size_t n)
-{
-    return (n == 12 && strncmp(k, "input_torque", 12) == 0) ||
-           (n == 15 && strncmp(k, "input_torque_Nm", 15) == 0);
-}
-
 int gq_ls_torque_rewrite_ini(const char *text, double torque_Nm, const char *comment,
                              char **out, gq_error *err)
 {
-    *out = NULL;
-    size_t len = strlen(text), extra = strlen(comment) + 64;
-    char *o = malloc(len + extra + 1);
-    if (!o) return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
-    size_t w = 0;
-    int in_system = 0, done = 0;
-    const char *p = text;
-    while (*p) {
-        const char *e = strchr(p, '\n');
-        size_t n = e ? (size_t)(e - p) + 1 : strlen(p);
-        const char *s = p;
-        while (s < p + n && (*s == ' ' || *s == '\t')) s++;
-        if (*s == '[') {
-            const char *r = memchr(s, ']', (size_t)(p + n - s));
-            in_system = r && (size_t)(r - s - 1) == 6 && strncmp(s + 1, "system", 6) == 0;
-        } else if (in_system && !done) {
-            const char *k = s;
-            while (k < p + n && (isalnum((unsigned char)*k) || *k == '_')) k++;
-            const char *q = k;
-            while (q < p + n && (*q == ' ' || *q == '\t')) q++;
-            if (q < p + n && *q == '=' && is_torque_key(s, (size_t)(k - s))) {
-                w += (size_t)sprintf(o + w, "%.*s = %.6g   ; %s\n", (int)(k - p), p, torque_Nm,
-                                     comment);
-                done = 1;
-                p += n;
-                continue;
-            }
-        }
-        memcpy(o + w, p, n);
-        w += n;
-        p += n;
-    }
-    o[w] = 0;
-    if (!done) {
-        free(o);
+    static const char *const keys[] = {"input_torque", "input_torque_Nm", NULL};
+    char v[32];
+    int found = 0, rc;
+    snprintf(v, sizeof v, "%.6g", torque_Nm);
+    if ((rc = gq_ini_text_set_line(text, "system", keys, v, comment, out, &found, err))) return rc;
+    if (!found)
         return gq_error_set(err, GQ_EINPUT, NULL, 0, "system.input_torque",
                             "no input_torque key in [system] to rewrite");
-    }
-    *out = o;
     return GQ_OK;
 }

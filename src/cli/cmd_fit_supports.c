@@ -21,7 +21,6 @@
 ** Exit status: 0 done, 2 bad input or a file that cannot be read or written,
 ** 3 other failure.
 */
-#include <ctype.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -54,41 +53,12 @@ static int fail(const gq_error *e)
 /* text with [loadshare] dynamic_reachable_supports replaced by "key = value   ; comment" */
 static int rewrite_line(const char *text, const char *path, const char *value, const char *comment, char **out, gq_error *err)
 {
-    static const char key[] = "dynamic_reachable_supports";
-    size_t len = strlen(text);
-    char *o = malloc(len + strlen(value) + strlen(comment) + 64);
-    if (!o) return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
-    size_t w = 0;
-    int in_sec = 0, done = 0;
-    for (const char *p = text; *p;) {
-        const char *e = strchr(p, '\n');
-        size_t n = e ? (size_t)(e - p) + 1 : strlen(p);
-        const char *s = p;
-        while (s < p + n && (*s == ' ' || *s == '\t')) s++;
-        if (*s == '[') {
-            const char *r = memchr(s, ']', (size_t)(p + n - s));
-            in_sec = r && (size_t)(r - s - 1) == 9 && strncmp(s + 1, "loadshare", 9) == 0;
-        } else if (in_sec && !done && strncmp(s, key, sizeof key - 1) == 0) {
-            const char *q = s + sizeof key - 1;
-            while (*q == ' ' || *q == '\t') q++;
-            if (*q == '=') {
-                w += (size_t)sprintf(o + w, "%.*s = %s   ; %s\n", (int)(s - p + sizeof key - 1), p, value, comment);
-                done = 1;
-                p += n;
-                continue;
-            }
-        }
-        memcpy(o + w, p, n);
-        w += n;
-        p += n;
-    }
-    o[w] = 0;
-    if (!done) {
-        free(o);
+    static const char *const keys[] = {"dynamic_reachable_supports", NULL};
+    int found = 0, rc;
+    if ((rc = gq_ini_text_set_line(text, "loadshare", keys, value, comment, out, &found, err))) return rc;
+    if (!found)
         return gq_error_set(err, GQ_EINPUT, path, 0, "loadshare.dynamic_reachable_supports",
                             "no dynamic_reachable_supports key in [loadshare] to rewrite: add one");
-    }
-    *out = o;
     return GQ_OK;
 }
 

@@ -766,3 +766,55 @@ void gq_ini_locate_error(const gq_ini *ini, gq_error *err)
     }
     err->line = ini->sec[best].line;
 }
+
+/* ------------------------------------------------------------- ini text */
+
+static int key_is_one_of(const char *k, size_t n, const char *const *keys)
+{
+    for (int i = 0; keys[i]; i++)
+        if (strlen(keys[i]) == n && strncmp(k, keys[i], n) == 0) return 1;
+    return 0;
+}
+
+int gq_ini_text_set_line(const char *text, const char *section, const char *const *keys, const char *value,
+                         const char *comment, char **out, int *found, gq_error *err)
+{
+    *out = NULL;
+    *found = 0;
+    size_t len = strlen(text), sl = strlen(section);
+    char *o = malloc(len + strlen(value) + strlen(comment) + 16);
+    if (!o) return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
+    size_t w = 0;
+    int in_sec = 0;
+    for (const char *p = text; *p;) {
+        const char *e = strchr(p, '\n');
+        size_t n = e ? (size_t)(e - p) + 1 : strlen(p);
+        const char *s = p, *end = p + n;
+        while (s < end && (*s == ' ' || *s == '\t')) s++;
+        if (s < end && *s == '[') {
+            const char *r = memchr(s, ']', (size_t)(end - s));
+            in_sec = r && (size_t)(r - s - 1) == sl && strncmp(s + 1, section, sl) == 0;
+        } else if (in_sec && !*found) {
+            const char *k = s;
+            while (k < end && (isalnum((unsigned char)*k) || *k == '_')) k++;
+            const char *q = k;
+            while (q < end && (*q == ' ' || *q == '\t')) q++;
+            if (q < end && *q == '=' && key_is_one_of(s, (size_t)(k - s), keys)) {
+                w += (size_t)sprintf(o + w, "%.*s = %s   ; %s\n", (int)(k - p), p, value, comment);
+                *found = 1;
+                p += n;
+                continue;
+            }
+        }
+        memcpy(o + w, p, n);
+        w += n;
+        p += n;
+    }
+    o[w] = 0;
+    if (!*found) {
+        free(o);
+        return GQ_OK;
+    }
+    *out = o;
+    return GQ_OK;
+}

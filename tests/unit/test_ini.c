@@ -595,6 +595,39 @@ START_TEST(t_read_too_many)
 }
 END_TEST
 
+/* One fitted value written back into a model.ini text: only that line changes
+** (indentation, key spelling, every other byte kept); the first match of the
+** named section only; a key that merely starts like it, the same key in
+** another section and a missing key are not matched. */
+START_TEST(t_text_set_line)
+{
+    gq_error err;
+    gq_error_clear(&err);
+    static const char *const keys[] = {"input_torque", "input_torque_Nm", NULL};
+    const char *text = "; head\n[stage.1]\ninput_torque = 9\n[system]\ninput_torque_extra = 1\n"
+                       "  input_torque_Nm  = 0.5 ; old\nspeed = 2\ninput_torque = 7\n[x]\ninput_torque = 3";
+    char *out = NULL;
+    int found = -1;
+    ck_assert_int_eq(gq_ini_text_set_line(text, "system", keys, "1.41", "fitted", &out, &found, &err), GQ_OK);
+    ck_assert_int_eq(found, 1);
+    ck_assert_str_eq(out, "; head\n[stage.1]\ninput_torque = 9\n[system]\ninput_torque_extra = 1\n"
+                          "  input_torque_Nm = 1.41   ; fitted\nspeed = 2\ninput_torque = 7\n[x]\ninput_torque = 3");
+    free(out);
+    /* a last line without its newline is matched too */
+    ck_assert_int_eq(gq_ini_text_set_line("[x]\ninput_torque = 3", "x", keys, "4", "c", &out, &found, &err), GQ_OK);
+    ck_assert_int_eq(found, 1);
+    ck_assert_str_eq(out, "[x]\ninput_torque = 4   ; c\n");
+    free(out);
+    /* absent: found 0, no text */
+    ck_assert_int_eq(gq_ini_text_set_line(text, "systems", keys, "1", "c", &out, &found, &err), GQ_OK);
+    ck_assert_int_eq(found, 0);
+    ck_assert_ptr_null(out);
+    static const char *const none[] = {"input_torq", NULL};
+    ck_assert_int_eq(gq_ini_text_set_line(text, "system", none, "1", "c", &out, &found, &err), GQ_OK);
+    ck_assert_int_eq(found, 0);
+}
+END_TEST
+
 Suite *suite_ini(void)
 {
     Suite *s = suite_create("ini");
@@ -624,6 +657,7 @@ Suite *suite_ini(void)
     tcase_add_test(tc, t_read_long_line);
     tcase_add_test(tc, t_read_huge_file);
     tcase_add_test(tc, t_read_too_many);
+    tcase_add_test(tc, t_text_set_line);
     suite_add_tcase(s, tc);
     return s;
 }
