@@ -168,6 +168,31 @@ START_TEST(test_reachable_notes)
 }
 END_TEST
 
+/* The results of one coefficient: its value, its reached set (k rows, or
+** none) and its rigorous outer set (ko rows, or none). */
+static void put_sets(gq_results *r, double computed, const double *rows, int k, const double *orows, int ko)
+{
+    gq_error err;
+    static const char *const cols[2] = {"lo", "hi"};
+    ck_assert_int_eq(gq_results_put_scalar(r, "ls.s2_max", "-", computed, &err), GQ_OK);
+    if (rows)
+        ck_assert_int_eq(gq_results_put(r, "ls.s2_max_reachable", "-", "", k, 2, rows, cols, NULL, &err), GQ_OK);
+    if (orows)
+        ck_assert_int_eq(gq_results_put(r, "ls.s2_max_reachable_outer", "-", "", ko, 2, orows, cols, NULL, &err),
+                         GQ_OK);
+}
+
+/* The checks of x on r; frees both. */
+static gq_checks *run_free(gq_expected *x, gq_results *r)
+{
+    gq_error err;
+    gq_checks *kk = NULL;
+    ck_assert_int_eq(gq_check_run(x, r, NULL, &kk, &err), GQ_OK);
+    gq_results_free(r);
+    gq_expected_free(x);
+    return kk;
+}
+
 /* A reachable set over several support readings: a k x 2 table of disjoint
 ** intervals (rows), per-reading intervals (Q_reachable_by_<reading>) and the
 ** inputs at their extremes. */
@@ -176,23 +201,14 @@ static gq_checks *check_rows(const double *rows, int k, const double *orows, int
     gq_error err;
     gq_expected *x = parse(LSC, GQ_OK, &err);
     gq_results *r = gq_results_alloc();
-    static const char *const cols[2] = {"lo", "hi"};
-    ck_assert_int_eq(gq_results_put_scalar(r, "ls.s2_max", "-", 1.0184, &err), GQ_OK);
-    ck_assert_int_eq(gq_results_put(r, "ls.s2_max_reachable", "-", "", k, 2, rows, cols, NULL, &err), GQ_OK);
-    if (orows)
-        ck_assert_int_eq(gq_results_put(r, "ls.s2_max_reachable_outer", "-", "", ko, 2, orows, cols, NULL, &err),
-                         GQ_OK);
+    put_sets(r, 1.0184, rows, k, orows, ko);
     if (with_readings) {
         gq_results_put_vector(r, "ls.s2_max_reachable_by_iso", "-", 2, rows, &err);
         gq_results_put_vector(r, "ls.s2_max_reachable_by_model", "-", 2, rows + 2, &err);
         gq_results_put_text(r, "ls.s2_max_reachable_argmin_by_iso", "iso lo", &err);
         gq_results_put_text(r, "ls.s2_max_reachable_argmax_by_iso", "iso hi", &err);
     }
-    gq_checks *kk = NULL;
-    ck_assert_int_eq(gq_check_run(x, r, NULL, &kk, &err), GQ_OK);
-    gq_results_free(r);
-    gq_expected_free(x);
-    return kk;
+    return run_free(x, r);
 }
 
 START_TEST(test_reachable_over_readings)
@@ -246,23 +262,13 @@ static gq_checks *judged(double computed, const double *reach, int k, const doub
     gq_expected *x = parse(JUDGED, GQ_OK, &err);
     ck_assert_int_eq(x->e[0].judge, GQ_JUDGE_REACHABLE);
     gq_results *r = gq_results_alloc();
-    static const char *const cols[2] = {"lo", "hi"};
-    ck_assert_int_eq(gq_results_put_scalar(r, "ls.s2_max", "-", computed, &err), GQ_OK);
-    if (reach)
-        ck_assert_int_eq(gq_results_put(r, "ls.s2_max_reachable", "-", "", k, 2, reach, cols, NULL, &err), GQ_OK);
-    if (outer)
-        ck_assert_int_eq(gq_results_put(r, "ls.s2_max_reachable_outer", "-", "", ko, 2, outer, cols, NULL, &err),
-                         GQ_OK);
+    put_sets(r, computed, reach, k, outer, ko);
     if (with_reading) {
         gq_results_put_vector(r, "ls.s2_max_reachable_by_soft", "-", 2, reach, &err);
         gq_results_put_text(r, "ls.s2_max_reachable_argmin_by_soft", "soft lo", &err);
         gq_results_put_text(r, "ls.s2_max_reachable_argmax_by_soft", "soft hi", &err);
     }
-    gq_checks *kk = NULL;
-    ck_assert_int_eq(gq_check_run(x, r, NULL, &kk, &err), GQ_OK);
-    gq_results_free(r);
-    gq_expected_free(x);
-    return kk;
+    return run_free(x, r);
 }
 
 START_TEST(test_judge_reachable)
