@@ -271,6 +271,16 @@ static gq_checks *judged(double computed, const double *reach, int k, const doub
     return run_free(x, r);
 }
 
+/* judged(...) gives verdict v with the note containing what. */
+static void expect_judged(double computed, const double *reach, int k, const double *outer, int ko, int with_reading,
+                          int v, const char *what)
+{
+    gq_checks *kk = judged(computed, reach, k, outer, ko, with_reading);
+    ck_assert_int_eq(kk->c[0].verdict, v);
+    ck_assert_msg(strstr(kk->c[0].note, what), "%s", kk->c[0].note);
+    gq_checks_free(kk);
+}
+
 START_TEST(test_judge_reachable)
 {
     double outer[2] = {1.0, 1.06};
@@ -291,45 +301,27 @@ START_TEST(test_judge_reachable)
 
     /* the reference itself reached: the reading reaches r itself */
     double wide[2] = {1.005, 1.05};
-    k = judged(1.03, wide, 1, outer, 1, 1);
-    ck_assert_int_eq(k->c[0].verdict, GQ_VERDICT_PASS);
-    ck_assert_msg(strstr(k->c[0].note, "reaches 1.0091"), "%s", k->c[0].note);
-    gq_checks_free(k);
+    expect_judged(1.03, wide, 1, outer, 1, 1, GQ_VERDICT_PASS, "reaches 1.0091");
 
     /* the band misses the reached set and the rigorous outer bound: a
     ** finding about the reference (just above the band's 1.01092) */
     double hi[2] = {1.0112, 1.05}, ohi[2] = {1.01093, 1.06};
-    k = judged(1.03, hi, 1, ohi, 1, 0);
-    ck_assert_int_eq(k->c[0].verdict, GQ_VERDICT_FAIL);
-    ck_assert_msg(strstr(k->c[0].note, "a finding about the reference"), "%s", k->c[0].note);
-    gq_checks_free(k);
+    expect_judged(1.03, hi, 1, ohi, 1, 0, GQ_VERDICT_FAIL, "a finding about the reference");
 
     /* misses the reached set, meets the outer bound: undecided */
-    k = judged(1.03, hi, 1, outer, 1, 0);
-    ck_assert_int_eq(k->c[0].verdict, GQ_VERDICT_FAIL);
-    ck_assert_msg(strstr(k->c[0].note, "undecided"), "%s", k->c[0].note);
-    gq_checks_free(k);
+    expect_judged(1.03, hi, 1, outer, 1, 0, GQ_VERDICT_FAIL, "undecided");
 
     /* no outer bound published: a miss of the reached set is undecided, never
     ** a finding */
-    k = judged(1.03, hi, 1, NULL, 0, 0);
-    ck_assert_int_eq(k->c[0].verdict, GQ_VERDICT_FAIL);
-    ck_assert_msg(strstr(k->c[0].note, "undecided"), "%s", k->c[0].note);
-    gq_checks_free(k);
+    expect_judged(1.03, hi, 1, NULL, 0, 0, GQ_VERDICT_FAIL, "undecided");
 
     /* a union of readings with a gap that holds the band: the band misses
     ** both parts; their outer bounds' gap holds it too: about the reference */
     double parts[4] = {1.0, 1.006, 1.012, 1.05}, oparts[4] = {1.0, 1.007, 1.0111, 1.06};
-    k = judged(1.03, parts, 2, oparts, 2, 0);
-    ck_assert_int_eq(k->c[0].verdict, GQ_VERDICT_FAIL);
-    ck_assert_msg(strstr(k->c[0].note, "a finding about the reference"), "%s", k->c[0].note);
-    gq_checks_free(k);
+    expect_judged(1.03, parts, 2, oparts, 2, 0, GQ_VERDICT_FAIL, "a finding about the reference");
     /* ... and the part below reaching into the band passes */
     double parts2[4] = {1.0, 1.0075, 1.012, 1.05};
-    k = judged(1.03, parts2, 2, oparts, 2, 0);
-    ck_assert_int_eq(k->c[0].verdict, GQ_VERDICT_PASS);
-    ck_assert_msg(strstr(k->c[0].note, "at 1.0075"), "%s", k->c[0].note);
-    gq_checks_free(k);
+    expect_judged(1.03, parts2, 2, oparts, 2, 0, GQ_VERDICT_PASS, "at 1.0075");
 
     /* no reachable set at all: the check cannot be judged -- an ERROR,
     ** never a PASS on the point value */
