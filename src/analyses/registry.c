@@ -173,10 +173,14 @@ static const struct {
     { "montecarlo", K_MONTECARLO, NULL },
 };
 
-/* The analyses the pipeline starts first, in this order: the longest on the
-** flagship (the dynamic load sharing, then the sweep), so that neither starts
-** last behind the short ones (longest processing time first). */
-static const char *const START_FIRST[] = {"loadshare_dynamic", "sweep"};
+/* The analyses the pipeline starts first, in this order: longest processing
+** time first, by their wall time on the flagship (dynamic load sharing
+** ~1.2 s, sweep ~0.9 s, static load sharing ~0.4 s, random ~0.2 s,
+** calibration ~0.1 s; the rest take milliseconds). Before the static one was
+** in the list it started after the short ones, at ~1.26 s, and ended the
+** analyses at ~1.68 s; listed, they end at ~1.37-1.47 s (timeline of two
+** runs each, 2-core machine). */
+static const char *const START_FIRST[] = {"loadshare_dynamic", "sweep", "loadshare_static", "random", "calibration"};
 
 void gq_analysis_start_order(int *ord)
 {
