@@ -47,6 +47,21 @@ int gq_io_write_results_json_req(const char *path, const gq_case *c, const gq_re
                                  const gq_checks *k, const struct gq_req_results *rr,
                                  const gq_run_info *info, gq_error *err);
 
+/* results.json in two steps, for a caller that has the analyses' results
+** before the checks and the run's record are complete (the pipeline: during
+** the render stage). gq_io_results_json_pre builds analyses.* (the bulk of
+** the document) and formats its large values; it reads r only and may run
+** on any thread. gq_io_write_results_json_pre then writes the same bytes as
+** gq_io_write_results_json_req from that r; pre NULL: it builds them there.
+** pre is not consumed (free it with gq_io_results_json_pre_free, which
+** accepts NULL). */
+typedef struct gq_json_pre gq_json_pre;
+int gq_io_results_json_pre(const gq_results *r, gq_json_pre **out, gq_error *err);
+void gq_io_results_json_pre_free(gq_json_pre *pre);
+int gq_io_write_results_json_pre(const char *path, const gq_case *c, const gq_results *r,
+                                 const gq_checks *k, const struct gq_req_results *rr,
+                                 const gq_run_info *info, const gq_json_pre *pre, gq_error *err);
+
 /* junit.xml: one <testsuite> named after the case, one <testcase
 ** classname="<case>.<analysis>" name="<check id>"> per check; FAIL and ERROR
 ** carry <failure type="FAIL|ERROR" message=...> with reference, computed,

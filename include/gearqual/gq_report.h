@@ -53,6 +53,22 @@ int gq_report_write_req(const char *pdf_path, const char *template_dir, const gq
                         const gq_figures *figs, const struct gq_diff *diff,
                         const struct gq_result_meta *base_meta, gq_error *err);
 
+/* The part of writing a report that needs nothing of the run (its PDF
+** document with the fonts loaded: about a quarter of the report's time),
+** made ahead on any thread, e.g. while the figures are drawn, and used by
+** one gq_report_write_pre (then spent; a second write makes its own). NULL
+** when out of memory; a failure to load the fonts is kept and returned by
+** the write. gq_report_pre_free accepts NULL. gq_report_write_pre is
+** gq_report_write_req with pre (NULL: as gq_report_write_req). */
+typedef struct gq_report_pre gq_report_pre;
+gq_report_pre *gq_report_pre_alloc(void);
+void gq_report_pre_free(gq_report_pre *p);
+int gq_report_write_pre(const char *pdf_path, const char *template_dir, const gq_case *c,
+                        const gq_model *m, const gq_results *r, const gq_checks *k,
+                        const struct gq_req_results *rr, const gq_run_info *info,
+                        const gq_figures *figs, const struct gq_diff *diff,
+                        const struct gq_result_meta *base_meta, gq_report_pre *pre, gq_error *err);
+
 /* Timing of the last gq_report_write in this process (wall seconds):
 ** template reading and filling, layout and drawing, saving. */
 typedef struct gq_report_times {

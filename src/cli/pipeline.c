@@ -244,10 +244,17 @@ static void figures_ahead(const char *fig_dir, const gq_case *c, const gq_model 
         figures_ahead_once(fig_dir, c, m, x, priv, sel, na, st, fc);
 }
 
-/* The data files (the CSV files of data/) as a job of the render stage. */
+/* The side job of the render stage, on one of the drawing threads beside
+** the figures: the data files (the CSV files of data/), then the bulk of
+** results.json (the analyses' values formatted, gq_io_results_json_pre),
+** which needs the final results only, and the report's PDF document with
+** its fonts (gq_report_pre_alloc); the documents themselves are written
+** after the render stage, when the run's record is complete. */
 typedef struct data_job {
     char dir[4200];
     const gq_results *res;
+    gq_json_pre *json;      /* out */
+    gq_report_pre *report;  /* out: the report's PDF document with its fonts */
     int rc;
     gq_error err;
 } data_job;
@@ -255,7 +262,10 @@ typedef struct data_job {
 static int write_data_job(void *user)
 {
     data_job *d = user;
-    return d->rc = gq_io_write_data_csv(d->dir, d->res, &d->err);
+    d->rc = gq_io_write_data_csv(d->dir, d->res, &d->err);
+    if (!d->rc) d->rc = gq_io_results_json_pre(d->res, &d->json, &d->err);
+    if (!d->rc) d->report = gq_report_pre_alloc();   /* NULL: the report makes its own */
+    return d->rc;
 }
 
 int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_error *err)
@@ -277,6 +287,8 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     gq_figures figs;
     memset(&figs, 0, sizeof figs);
     gq_figcache *fcache = NULL;
+    gq_json_pre *jpre = NULL;            /* results.json's analyses, formatted in the render stage */
+    gq_report_pre *rpre = NULL;          /* the report's PDF document with its fonts, likewise */
     gq_diff *diff = NULL;
     gq_result_meta base_meta;
     memset(&base_meta, 0, sizeof base_meta);
@@ -501,14 +513,17 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     t0 = gq_wall_s();
     {
         /* the data files are written beside the figures, by one of the drawing threads */
-        data_job dj = { "", res, GQ_OK, { 0 } };
+        data_job dj = { "", res, NULL, NULL, GQ_OK, { 0 } };
         int drc = GQ_OK;
         gq_error_clear(&dj.err);
         snprintf(dj.dir, sizeof dj.dir, "%s/data", staging);
         if ((rc = gq_pub_mkdir_p(dj.dir, err))) goto done;
         snprintf(path, sizeof path, "%s/figures", staging);
         if ((rc = gq_pub_mkdir_p(path, err))) goto done;
-        if ((rc = gq_render_figures_side(path, c, m, res, k, fcache, write_data_job, &dj, &drc, &figs, err))) goto done;
+        rc = gq_render_figures_side(path, c, m, res, k, fcache, write_data_job, &dj, &drc, &figs, err);
+        jpre = dj.json;
+        rpre = dj.report;
+        if (rc) goto done;
         if (drc) { *err = dj.err; rc = drc; goto done; }
     }
     stage_time(info, "render", t0);
@@ -519,7 +534,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     ** report) is quoted everywhere in the package. */
     info->total_time_s = gq_wall_s() - t_all;
     snprintf(path, sizeof path, "%s/results.json", staging);
-    if ((rc = gq_io_write_results_json_req(path, c, res, k, rr, info, err))) goto done;
+    if ((rc = gq_io_write_results_json_pre(path, c, res, k, rr, info, jpre, err))) goto done;
     snprintf(path, sizeof path, "%s/junit.xml", staging);
     if ((rc = gq_io_write_junit_req(path, c, k, rr, err))) goto done;
     if ((rc = gq_io_manifest_digest(staging, "report.pdf", info->package_digest, err))) goto done;
@@ -532,8 +547,8 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
 
     t0 = gq_wall_s();
     snprintf(path, sizeof path, "%s/report.pdf", staging);
-    if ((rc = gq_report_write_req(path, o->template_dir, c, m, res, k, rr, info, &figs, diff,
-                                  diff ? &base_meta : NULL, err))) goto done;
+    if ((rc = gq_report_write_pre(path, o->template_dir, c, m, res, k, rr, info, &figs, diff,
+                                  diff ? &base_meta : NULL, rpre, err))) goto done;
     stage_time(info, "report", t0);
     progress(o, "report %s", "", gq_wall_s() - t0);
 
@@ -548,6 +563,8 @@ done:
         if (gq_analyses[a]->cfg_free) gq_analyses[a]->cfg_free(cfg[a]);
     gq_figures_free_contents(&figs);
     gq_figcache_free(fcache);
+    gq_io_results_json_pre_free(jpre);
+    gq_report_pre_free(rpre);
     gq_diff_free(diff);
     gq_checks_free(k);
     gq_req_results_free(rr);

@@ -354,6 +354,67 @@ int gq_io_write_results_json_req(const char *path, const gq_case *c, const gq_re
                                  const gq_checks *k, const struct gq_req_results *rr,
                                  const gq_run_info *info, gq_error *err)
 {
+    return gq_io_write_results_json_pre(path, c, r, k, rr, info, NULL, err);
+}
+
+/* ---- the document on every thread. Formatting the analyses' numbers (17
+** digits each) is most of the cost of results.json, so the large values of
+** root.analyses.<analysis> are taken out of the tree, dumped each by itself
+** (on the threads, or ahead on another thread: gq_io_results_json_pre), and
+** spliced in at the place of a placeholder string in the dump of the rest,
+** every line of them indented by the depth jansson would indent it there:
+** the bytes are those of one json_dumpf of the whole tree. */
+#define RJ_FLAGS (JSON_INDENT(1) | JSON_REAL_PRECISION(17))
+enum { RJ_DEPTH = 3 };   /* root > analyses > <analysis> > <value>: one space per level */
+
+/* One large value taken out of the tree: the placeholder as it reads in
+** the dump of the rest, and its own dump at depth RJ_DEPTH. */
+typedef struct rj_piece {
+    json_t *parent, *v;
+    const char *key;
+    char *text, *token;
+} rj_piece;
+
+struct gq_json_pre {
+    json_t *an;          /* root.analyses, the large values replaced by placeholders */
+    rj_piece *pc;
+    size_t n;
+};
+
+static int rj_split(json_t *an, int min_numbers, rj_piece **out, size_t *nout);
+static int rj_dump_pieces(rj_piece *pc, size_t nv);
+static void rj_pieces_free(rj_piece *pc, size_t nv);
+static int rj_write_spliced(json_t *root, const rj_piece *pc, size_t nv, const char *path, gq_error *err);
+
+int gq_io_results_json_pre(const gq_results *r, gq_json_pre **out, gq_error *err)
+{
+    *out = NULL;
+    jb b = { 0 };
+    gq_json_pre *p = calloc(1, sizeof *p);
+    if (!p) return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory building results.json");
+    p->an = analyses_json(&b, r);
+    int rc = b.oom ? GQ_ENOMEM : rj_split(p->an, RJ_SPLIT_MIN, &p->pc, &p->n);
+    if (!rc) rc = rj_dump_pieces(p->pc, p->n);
+    if (rc) {
+        gq_io_results_json_pre_free(p);
+        return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory building results.json");
+    }
+    *out = p;
+    return GQ_OK;
+}
+
+void gq_io_results_json_pre_free(gq_json_pre *p)
+{
+    if (!p) return;
+    rj_pieces_free(p->pc, p->n);
+    json_decref(p->an);
+    free(p);
+}
+
+int gq_io_write_results_json_pre(const char *path, const gq_case *c, const gq_results *r,
+                                 const gq_checks *k, const struct gq_req_results *rr,
+                                 const gq_run_info *info, const gq_json_pre *pre, gq_error *err)
+{
     jb b = { 0 };
     json_t *root = chk(&b, json_object());
     set(&b, root, "schema", jstr(&b, GQ_RESULTS_SCHEMA));
@@ -372,7 +433,7 @@ int gq_io_write_results_json_req(const char *path, const gq_case *c, const gq_re
     } else {
         set(&b, root, "case", chk(&b, json_null()));
     }
-    set(&b, root, "analyses", analyses_json(&b, r));
+    set(&b, root, "analyses", pre ? json_incref(pre->an) : analyses_json(&b, r));
 
     int npass = 0, nfail = 0, nskip = 0, nerr = 0, n = k ? k->n : 0;
     json_t *checks = chk(&b, json_array());
@@ -435,18 +496,11 @@ int gq_io_write_results_json_req(const char *path, const gq_case *c, const gq_re
         json_decref(root);
         return gq_error_set(err, GQ_ENOMEM, path, 0, NULL, "out of memory building results.json");
     }
-    return gq_io_dump_json_split(root, path, RJ_SPLIT_MIN, err);
+    if (!pre) return gq_io_dump_json_split(root, path, RJ_SPLIT_MIN, err);
+    int rc = rj_write_spliced(root, pre->pc, pre->n, path, err);
+    json_decref(root);
+    return rc;
 }
-
-/* ---- the document on every thread. Formatting the analyses' numbers (17
-** digits each) is most of the cost of results.json, so the large values of
-** root.analyses.<analysis> are taken out of the tree, dumped each by itself on
-** the threads (OpenMP), and spliced in at the place of a placeholder string in
-** the dump of the rest, every line of them indented by the depth jansson
-** would indent it there: the bytes are those of one json_dumpf of the whole
-** tree. */
-#define RJ_FLAGS (JSON_INDENT(1) | JSON_REAL_PRECISION(17))
-enum { RJ_DEPTH = 3 };   /* root > analyses > <analysis> > <value>: one space per level */
 
 /* Numbers (array elements, counted to depth 2) in value v. */
 static size_t rj_size(json_t *v)
@@ -481,11 +535,12 @@ static char *rj_dump_at_depth(json_t *v)
     return o;
 }
 
-int gq_io_dump_json_split(json_t *root, const char *path, int min_numbers, gq_error *err)
+/* Take the values of an.<analysis> with at least min_numbers numbers out of
+** the tree (in document order), a placeholder string in their place. */
+static int rj_split(json_t *an, int min_numbers, rj_piece **out, size_t *nout)
 {
-    json_t *an = json_object_get(root, "analyses");
     size_t nv = 0, cap = 0;
-    struct piece { json_t *parent, *v; const char *key; char *text, *token; } *pc = NULL;
+    rj_piece *pc = NULL;
     int rc = GQ_OK;
     const char *aname, *key;
     json_t *a, *v;
@@ -495,11 +550,11 @@ int gq_io_dump_json_split(json_t *root, const char *path, int min_numbers, gq_er
             json_object_foreach(a, key, v) {
                 if (!json_is_object(v) || rj_size(v) < (size_t)(min_numbers > 0 ? min_numbers : 1)) continue;
                 if (nv == cap) {
-                    struct piece *q = realloc(pc, (cap = cap ? 2 * cap : 16) * sizeof *pc);
+                    rj_piece *q = realloc(pc, (cap = cap ? 2 * cap : 16) * sizeof *pc);
                     if (!q) { rc = GQ_ENOMEM; goto out; }
                     pc = q;
                 }
-                pc[nv++] = (struct piece){a, v, key, NULL, NULL};
+                pc[nv++] = (rj_piece){a, v, key, NULL, NULL};
             }
         }
     /* out of the tree (the dumps share nothing), a placeholder in their place */
@@ -513,45 +568,73 @@ int gq_io_dump_json_split(json_t *root, const char *path, int min_numbers, gq_er
         else s = NULL;
         json_decref(s);
     }
+out:
+    *out = pc;
+    *nout = nv;
+    return rc;
+}
+
+/* Each piece's own dump, on every thread (OpenMP; one thread when called
+** from inside a parallel region). */
+static int rj_dump_pieces(rj_piece *pc, size_t nv)
+{
     int bad = 0;
 #pragma omp parallel for schedule(dynamic, 1) reduction(|| : bad) if (nv > 1)
     for (size_t i = 0; i < nv; i++)
-        if (!rc && !(pc[i].text = rj_dump_at_depth(pc[i].v))) bad = 1;
-    if (bad && !rc) rc = GQ_ENOMEM;
-    char *top = rc ? NULL : json_dumps(root, RJ_FLAGS);
-    if (!rc && !top) rc = GQ_ENOMEM;
-    if (!rc) {
-        char tmp[4200];
-        FILE *f = gq_io_open_tmp(path, tmp, sizeof tmp, err);
-        if (!f) { rc = err ? err->code : GQ_EIO; goto out_top; }
-        const char *at = top;
-        for (size_t i = 0; i < nv && !bad; i++) {
-            const char *hit = strstr(at, pc[i].token);
-            if (!hit) { bad = 1; break; }
-            fwrite(at, 1, (size_t)(hit - at), f);
-            fputs(pc[i].text, f);
-            at = hit + strlen(pc[i].token);
-        }
-        fputs(at, f);
-        fputc('\n', f);
-        if (bad || ferror(f)) {
-            gq_io_abort_tmp(f, tmp);
-            rc = gq_error_set(err, GQ_EIO, path, 0, NULL, "jansson could not write the document");
-        } else {
-            rc = gq_io_commit_tmp(f, tmp, path, err);
-        }
-    }
-out_top:
-    free(top);
-out:
+        if (!(pc[i].text = rj_dump_at_depth(pc[i].v))) bad = 1;
+    return bad ? GQ_ENOMEM : GQ_OK;
+}
+
+static void rj_pieces_free(rj_piece *pc, size_t nv)
+{
     for (size_t i = 0; i < nv; i++) {
         json_decref(pc[i].v);
         free(pc[i].text);
         free(pc[i].token);
     }
     free(pc);
+}
+
+/* The dump of root (holding the pieces' placeholders, in their order) with
+** each piece's text in its placeholder's place, to path. */
+static int rj_write_spliced(json_t *root, const rj_piece *pc, size_t nv, const char *path, gq_error *err)
+{
+    char *top = json_dumps(root, RJ_FLAGS);
+    if (!top) return gq_error_set(err, GQ_ENOMEM, path, 0, NULL, "out of memory writing results.json");
+    char tmp[4200];
+    int rc, bad = 0;
+    FILE *f = gq_io_open_tmp(path, tmp, sizeof tmp, err);
+    if (!f) { free(top); return err ? err->code : GQ_EIO; }
+    const char *at = top;
+    for (size_t i = 0; i < nv && !bad; i++) {
+        const char *hit = strstr(at, pc[i].token);
+        if (!hit) { bad = 1; break; }
+        fwrite(at, 1, (size_t)(hit - at), f);
+        fputs(pc[i].text, f);
+        at = hit + strlen(pc[i].token);
+    }
+    fputs(at, f);
+    fputc('\n', f);
+    if (bad || ferror(f)) {
+        gq_io_abort_tmp(f, tmp);
+        rc = gq_error_set(err, GQ_EIO, path, 0, NULL, "jansson could not write the document");
+    } else {
+        rc = gq_io_commit_tmp(f, tmp, path, err);
+    }
+    free(top);
+    return rc;
+}
+
+int gq_io_dump_json_split(json_t *root, const char *path, int min_numbers, gq_error *err)
+{
+    rj_piece *pc = NULL;
+    size_t nv = 0;
+    int rc = rj_split(json_object_get(root, "analyses"), min_numbers, &pc, &nv);
+    if (!rc) rc = rj_dump_pieces(pc, nv);
+    if (!rc) rc = rj_write_spliced(root, pc, nv, path, err);
+    else rc = gq_error_set(err, GQ_ENOMEM, path, 0, NULL, "out of memory writing results.json");
+    rj_pieces_free(pc, nv);
     json_decref(root);
-    if (rc == GQ_ENOMEM) return gq_error_set(err, GQ_ENOMEM, path, 0, NULL, "out of memory writing results.json");
     return rc;
 }
 

@@ -1091,17 +1091,26 @@ static void draw_toc(lay *L)
 /* ------------------------------------------------------------ driver */
 
 
-int gq_pdf_render(const gq_doc *d, const char *path, const gq_report_ctx *x, gq_report_times *tm,
-                  gq_error *err)
+static void lay_free(lay *L)
 {
-    (void)x;
-    double t0 = gq_wall_s();
+    if (!L) return;
+    if (L->pdf) HPDF_Free(L->pdf);
+    free(L->pages);
+    free(L->chapter);
+    free(L->h);
+    free(L);
+}
+
+/* A layout state with its libharu document and the fonts loaded: all of a
+** report's work that needs no document, so it can be done ahead. */
+static int lay_open(lay **out, gq_error *err)
+{
+    *out = NULL;
     lay *L = calloc(1, sizeof *L);
     if (!L) return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
     L->pages = calloc(MAX_PAGES, sizeof *L->pages);
     L->chapter = calloc(MAX_PAGES, sizeof *L->chapter);
     L->h = calloc(MAX_HEADINGS, sizeof *L->h);
-    L->d = d;
     int rc = GQ_OK;
     if (!L->pages || !L->chapter || !L->h) { rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); goto out; }
     L->pdf = HPDF_New(on_error, L);
@@ -1118,6 +1127,50 @@ int gq_pdf_render(const gq_doc *d, const char *path, const gq_report_ctx *x, gq_
         if (!L->f[i]) { rc = gq_error_set(err, GQ_EIO, fp, 0, NULL, "libharu cannot load the font (error 0x%04X)", (unsigned)L->err_no); goto out; }
         if (fix_tounicode(L->f[i]) != 0) { rc = gq_error_set(err, GQ_ENOMEM, fp, 0, NULL, "libharu: cannot write the font's ToUnicode CMap"); goto out; }
     }
+out:
+    if (rc) lay_free(L);
+    else *out = L;
+    return rc;
+}
+
+struct gq_pdf_pre {
+    lay *L;          /* NULL once taken by gq_pdf_render */
+    int rc;
+    gq_error err;
+};
+
+gq_pdf_pre *gq_pdf_pre_make(void)
+{
+    gq_pdf_pre *p = calloc(1, sizeof *p);
+    if (p) p->rc = lay_open(&p->L, &p->err);
+    return p;
+}
+
+void gq_pdf_pre_free(gq_pdf_pre *p)
+{
+    if (!p) return;
+    lay_free(p->L);
+    free(p);
+}
+
+int gq_pdf_render(const gq_doc *d, const char *path, const gq_report_ctx *x, gq_report_times *tm,
+                  gq_pdf_pre *pre, gq_error *err)
+{
+    (void)x;
+    double t0 = gq_wall_s();
+    lay *L = NULL;
+    int rc = GQ_OK;
+    if (pre && pre->rc) {             /* made ahead and failed: its error, as if made here */
+        if (err) *err = pre->err;
+        return pre->rc;
+    }
+    if (pre && pre->L) {
+        L = pre->L;
+        pre->L = NULL;
+    } else if ((rc = lay_open(&L, err))) {
+        return rc;
+    }
+    L->d = d;
     HPDF_SetInfoAttr(L->pdf, HPDF_INFO_CREATOR, "gearqual " GQ_VERSION);
     HPDF_SetInfoAttr(L->pdf, HPDF_INFO_PRODUCER, "libharu " HPDF_VERSION_TEXT);
     HPDF_SetInfoAttr(L->pdf, HPDF_INFO_AUTHOR, "gearqual");
@@ -1197,11 +1250,6 @@ int gq_pdf_render(const gq_doc *d, const char *path, const gq_report_ctx *x, gq_
         tm->save_s = gq_wall_s() - t1;
         tm->n_pages = L->npages;
     }
-out:
-    if (L->pdf) HPDF_Free(L->pdf);
-    free(L->pages);
-    free(L->chapter);
-    free(L->h);
-    free(L);
+    lay_free(L);
     return rc;
 }

@@ -18,11 +18,11 @@
 
 /* Render doc to path via path.tmp; the rename makes it appear whole or not at all. */
 static int render_into_place(const gq_doc *doc, const char *path, const gq_report_ctx *x,
-                             gq_report_times *tm, gq_error *err)
+                             gq_report_times *tm, gq_pdf_pre *pre, gq_error *err)
 {
     char tmp[2100];
     gq_sfmt(tmp, sizeof tmp, "%s.tmp", path);
-    int rc = gq_pdf_render(doc, tmp, x, tm, err);
+    int rc = gq_pdf_render(doc, tmp, x, tm, pre, err);
     if (rc) { unlink(tmp); return rc; }
     if (rename(tmp, path) != 0) {
         unlink(tmp);
@@ -62,6 +62,36 @@ int gq_report_write_req(const char *pdf_path, const char *template_dir, const gq
                         const gq_figures *figs, const struct gq_diff *diff,
                         const struct gq_result_meta *base_meta, gq_error *err)
 {
+    return gq_report_write_pre(pdf_path, template_dir, c, m, r, k, rr, info, figs, diff, base_meta, NULL, err);
+}
+
+struct gq_report_pre {
+    gq_pdf_pre *pdf;
+};
+
+gq_report_pre *gq_report_pre_alloc(void)
+{
+    gq_report_pre *p = calloc(1, sizeof *p);
+    if (p && !(p->pdf = gq_pdf_pre_make())) {
+        free(p);
+        p = NULL;
+    }
+    return p;
+}
+
+void gq_report_pre_free(gq_report_pre *p)
+{
+    if (!p) return;
+    gq_pdf_pre_free(p->pdf);
+    free(p);
+}
+
+int gq_report_write_pre(const char *pdf_path, const char *template_dir, const gq_case *c,
+                        const gq_model *m, const gq_results *r, const gq_checks *k,
+                        const struct gq_req_results *rr, const gq_run_info *info,
+                        const gq_figures *figs, const struct gq_diff *diff,
+                        const struct gq_result_meta *base_meta, gq_report_pre *pre, gq_error *err)
+{
     if (!pdf_path || !r) return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "gq_report_write: NULL argument");
     memset(&g_last, 0, sizeof g_last);
     double t0 = gq_wall_s();
@@ -70,7 +100,7 @@ int gq_report_write_req(const char *pdf_path, const char *template_dir, const gq
     int rc = gq_template_build(&x, &d, err);
     g_last.template_s = gq_wall_s() - t0;
     if (rc) return rc;
-    rc = render_into_place(d, pdf_path, &x, &g_last, err);
+    rc = render_into_place(d, pdf_path, &x, &g_last, pre ? pre->pdf : NULL, err);
     gq_doc_free(d);
     return rc;
 }
@@ -83,7 +113,7 @@ int gq_report_diff_pdf(const char *path, const gq_diff *d, const gq_result_meta 
     int rc = gq_doc_diff_build(d, base, next, &doc, err);
     gq_report_ctx x;
     memset(&x, 0, sizeof x);
-    if (!rc) rc = render_into_place(doc, path, &x, NULL, err);
+    if (!rc) rc = render_into_place(doc, path, &x, NULL, NULL, err);
     gq_doc_free(doc);
     return rc;
 }
@@ -95,7 +125,7 @@ int gq_report_study_pdf(const char *path, const gq_study_report *r, gq_error *er
     int rc = gq_doc_study_build(r, &doc, err);
     gq_report_ctx x;
     memset(&x, 0, sizeof x);
-    if (!rc) rc = render_into_place(doc, path, &x, NULL, err);
+    if (!rc) rc = render_into_place(doc, path, &x, NULL, NULL, err);
     gq_doc_free(doc);
     return rc;
 }

@@ -161,8 +161,14 @@ int gq_doc_add_findings(gq_doc *d, const gq_checks *k, int level, gq_error *err)
 gq_doc_table *gq_table_traceability(const gq_report_ctx *x, int *enomem);
 gq_doc_table *gq_table_dispositions(const gq_report_ctx *x, int *enomem);
 
-/* pdf.c */
+/* pdf.c. gq_pdf_pre_make: a libharu document with the fonts loaded (all
+** that needs no document; any thread); its failure is kept and returned by
+** the gq_pdf_render that takes it. gq_pdf_render lays out and saves d,
+** with pre's document when pre is not NULL (taken: pre is left empty). */
+typedef struct gq_pdf_pre gq_pdf_pre;
+gq_pdf_pre *gq_pdf_pre_make(void);
+void gq_pdf_pre_free(gq_pdf_pre *p);
 int gq_pdf_render(const gq_doc *d, const char *path, const gq_report_ctx *x, gq_report_times *t,
-                  gq_error *err);
+                  gq_pdf_pre *pre, gq_error *err);
 
 #endif

@@ -589,6 +589,61 @@ START_TEST(test_dump_json_split_same_bytes)
 }
 END_TEST
 
+/* results.json in two steps (the analyses formatted ahead, the document
+** after) is the one-step document byte for byte, with values large enough
+** to be split and small ones; one pre serves two writes alike. */
+START_TEST(test_results_json_pre_same_bytes)
+{
+    char *dir = make_tmpdir(), p0[300], p1[300], p2[300];
+    snprintf(p0, sizeof p0, "%s/one.json", dir);
+    snprintf(p1, sizeof p1, "%s/two.json", dir);
+    snprintf(p2, sizeof p2, "%s/again.json", dir);
+    gq_results *r = gq_results_alloc();
+    enum { NR = 400 };
+    double *tab = malloc(2 * NR * sizeof *tab);
+    for (int i = 0; i < NR; i++) {
+        tab[2 * i] = i * 1e-3;
+        tab[2 * i + 1] = sin(i * 0.1) / 3.0;
+    }
+    const char *cols[2] = { "t [s]", "x [m]" };
+    double f[3] = { 0.0, 1.0 / 3.0, 7.25 };
+    ck_assert_int_eq(gq_results_put(r, "sweep.history", "m", "history", NR, 2, tab, cols, NULL, NULL), GQ_OK);
+    ck_assert_int_eq(gq_results_put(r, "modal.frequencies_hz", "Hz", "f", 3, 1, f, NULL, NULL, NULL), GQ_OK);
+    gq_results_put_scalar(r, "ls.pi_1", "-", 1.0305, NULL);
+    gq_results_put_vector(r, "ls.big", "-", NR, tab, NULL);
+    gq_results_put_text(r, "ls.note", "a \"quoted\" note", NULL);
+    gq_checks *k = sample_checks();
+    gq_run_info *info = calloc(1, sizeof *info);
+    snprintf(info->version, sizeof info->version, "0.1.0");
+    info->total_time_s = 0.5;
+    gq_error err;
+    gq_error_clear(&err);
+    ck_assert_int_eq(gq_io_write_results_json_req(p0, NULL, r, k, NULL, info, &err), GQ_OK);
+    gq_json_pre *pre = NULL;
+    ck_assert_int_eq(gq_io_results_json_pre(r, &pre, &err), GQ_OK);
+    ck_assert_int_eq(gq_io_write_results_json_pre(p1, NULL, r, k, NULL, info, pre, &err), GQ_OK);
+    ck_assert_int_eq(gq_io_write_results_json_pre(p2, NULL, r, k, NULL, info, pre, &err), GQ_OK);
+    gq_io_results_json_pre_free(pre);
+    gq_io_results_json_pre_free(NULL);
+    size_t n0 = 0, n1 = 0, n2 = 0;
+    char *t0 = gqt_slurp_must(p0, &n0), *t1 = gqt_slurp_must(p1, &n1), *t2 = gqt_slurp_must(p2, &n2);
+    ck_assert(n0 > 10000);
+    ck_assert_uint_eq(n0, n1);
+    ck_assert_uint_eq(n0, n2);
+    ck_assert_msg(memcmp(t0, t1, n0) == 0, "two-step results.json differs from the one-step one");
+    ck_assert_msg(memcmp(t0, t2, n0) == 0, "a second write from the same pre differs");
+    ck_assert_ptr_null(strstr(t1, "gq-split"));
+    free(t0);
+    free(t1);
+    free(t2);
+    free(info);
+    free(tab);
+    gq_checks_free(k);
+    gq_results_free(r);
+    rm_tree(dir);
+}
+END_TEST
+
 Suite *suite_io(void)
 {
     Suite *s = suite_create("io");
@@ -599,6 +654,7 @@ Suite *suite_io(void)
     tcase_add_test(tc, test_junit);
     tcase_add_test(tc, test_results_json_roundtrip);
     tcase_add_test(tc, test_dump_json_split_same_bytes);
+    tcase_add_test(tc, test_results_json_pre_same_bytes);
     tcase_add_test(tc, test_read_write_text);
     suite_add_tcase(s, tc);
     return s;

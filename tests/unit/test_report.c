@@ -1228,6 +1228,24 @@ START_TEST(test_report_pdf_poppler)
     run_capture(cmd, out, sizeof out);
     ck_assert_int_eq(atoi(out), 0);
 
+    /* the report's PDF document made ahead on another thread gives the same
+    ** file; once spent, a second write with it makes its own, alike */
+    {
+        char pdf2[700];
+        snprintf(pdf2, sizeof pdf2, "%s.pre.pdf", pdf);
+        gq_report_pre *pre = NULL;
+#pragma omp parallel num_threads(2)
+        if (omp_get_thread_num() == omp_get_num_threads() - 1) pre = gq_report_pre_alloc();
+        ck_assert_ptr_nonnull(pre);
+        for (int rep = 0; rep < 2; rep++) {
+            ck_assert_msg(gq_report_write_pre(pdf2, "templates", c, NULL, r, k, NULL, &info, &figs, NULL, NULL,
+                                              pre, &err) == GQ_OK, "%s", err.msg);
+            ck_assert_msg(same_pdf_but_date(pdf, pdf2), "report made with a document made ahead differs (write %d)", rep);
+        }
+        gq_report_pre_free(pre);
+        gq_report_pre_free(NULL);
+    }
+
     /* a failed write leaves no file and an earlier report untouched */
     long before = file_size(pdf);
     ck_assert_int_eq(gq_report_write(pdf, "/nonexistent/templates", c, NULL, r, k, &info, &figs, &err), GQ_EIO);
