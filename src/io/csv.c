@@ -8,8 +8,10 @@
 ** value has them (e.g. coordinate names of mode shapes). Numbers as %.9g
 ** (nine significant digits: single-precision exact, far below any tolerance).
 */
+#define __STDC_WANT_IEC_60559_BFP_EXT__ 1   /* strfromd (ISO/IEC TS 18661-1, glibc) */
 #include <errno.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
@@ -45,14 +47,21 @@ static int write_one(const char *dir, const gq_value *v, gq_error *err)
         else fprintf(f, "col_%d", j + 1);
     }
     fputc('\n', f);
+    /* a row's numbers into one buffer, each by strfromd: the digits of
+    ** printf's %.9g without a format parsed for every number */
+    char *row = malloc((size_t)v->ncol * 40 + 2);
+    if (!row) { gq_io_abort_tmp(f, tmp); return gq_error_set(err, GQ_ENOMEM, path, 0, NULL, "out of memory"); }
     for (int i = 0; i < v->nrow; i++) {
         if (has_rows) field(f, v->row_names[i]);
+        size_t w = 0;
         for (int j = 0; j < v->ncol; j++) {
-            if (has_rows || j) fputc(',', f);
-            fprintf(f, "%.9g", v->data[(size_t)i * (size_t)v->ncol + (size_t)j]);
+            if (has_rows || j) row[w++] = ',';
+            w += (size_t)strfromd(row + w, 32, "%.9g", v->data[(size_t)i * (size_t)v->ncol + (size_t)j]);
         }
-        fputc('\n', f);
+        row[w++] = '\n';
+        fwrite(row, 1, w, f);
     }
+    free(row);
     return gq_io_commit_tmp(f, tmp, path, err);
 }
 

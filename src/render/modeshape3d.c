@@ -612,6 +612,15 @@ int gq_ms3d_render(gq_ms3d *r, const gq_case *c, const char *const *coord, int n
     for (int y = 0; y < r->H; y++) {
         uint32_t *row = (uint32_t *)(dst + (size_t)y * stride);
         int gy0 = (r->H - 1 - y) * ss;
+        if (ss == 2) {   /* the figures' factor: the same sums, (acc + 2) / 4 as a shift (no division per channel) */
+            const unsigned char *p = r->rb + (size_t)gy0 * r->RW * 4, *q = p + (size_t)r->RW * 4;
+            for (int x = 0; x < r->W; x++, p += 8, q += 8) {
+                unsigned R = (p[0] + p[4] + q[0] + q[4] + 2u) >> 2, G = (p[1] + p[5] + q[1] + q[5] + 2u) >> 2,
+                         B = (p[2] + p[6] + q[2] + q[6] + 2u) >> 2;
+                row[x] = (R << 16) | (G << 8) | B;
+            }
+            continue;
+        }
         for (int x = 0; x < r->W; x++) {
             unsigned acc[3] = {0, 0, 0};
             for (int a = 0; a < ss; a++) {

@@ -8,6 +8,7 @@
 ** Lengths inside are PostScript points (1/72 in). Data are copied into the
 ** plot when added; nothing is drawn before gq_plot_write.
 */
+#define __STDC_WANT_IEC_60559_BFP_EXT__ 1   /* strfromd (ISO/IEC TS 18661-1, glibc) */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -1353,24 +1354,60 @@ static void csv_field(FILE *f, const char *s)
     fputc('"', f);
 }
 
+/* ",v" with v as %.10g into o (strfromd: the digits of printf's %.10g,
+** without a format parsed for every number); returns the length. */
+static int put_g10(char *o, double v)
+{
+    o[0] = ',';
+    return 1 + strfromd(o + 1, 40, "%.10g", v);
+}
+
+/* The points of a line, error-bar or bar series: one row each,
+** "panel,series,"label",x,y,ylo,yhi" (ylo, yhi empty but for error bars). */
+static int csv_points(FILE *f, int panel_no, int series_no, const series *s)
+{
+    const char *lab = s->label ? s->label : "";
+    size_t nl = strlen(lab), np = 0;
+    char *pre = malloc(2 * nl + 32);   /* the row's start, the same for every point */
+    if (!pre) return -1;
+    np = (size_t)snprintf(pre, 32, "%d,%d,\"", panel_no, series_no);
+    for (const char *c = lab; *c; c++) {
+        if (*c == '"') pre[np++] = '"';
+        pre[np++] = *c;
+    }
+    pre[np++] = '"';
+    for (int j = 0; j < s->n; j++) {
+        char num[4 * 48 + 8];
+        int w = put_g10(num, s->x[j]);
+        w += put_g10(num + w, s->y[j]);
+        if (s->kind == S_ERR) {
+            w += put_g10(num + w, s->ylo[j]);
+            w += put_g10(num + w, s->yhi[j]);
+            num[w++] = '\n';
+        } else {
+            memcpy(num + w, ",,\n", 3);
+            w += 3;
+        }
+        fwrite(pre, 1, np, f);
+        fwrite(num, 1, (size_t)w, f);
+    }
+    free(pre);
+    return 0;
+}
+
 int gq_plot_write_csv(const gq_plot *p, const char *csv_path, gq_error *err)
 {
     if (!p || !csv_path) return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "gq_plot_write_csv: bad arguments");
     FILE *f = fopen(csv_path, "w");
     if (!f) return gq_error_set(err, GQ_EIO, csv_path, 0, NULL, "cannot open for writing");
+    int bad = setvbuf(f, NULL, _IOFBF, 1 << 16) != 0;   /* large files: fewer writes */
     fprintf(f, "panel,series,label,x,y,ylo,yhi\n");
     for (int i = 0; i < p->nrows * p->ncols; i++) {
         const panel *q = &p->pn[i];
         for (int k = 0; k < q->n; k++) {
             const series *s = &q->s[k];
             if (s->kind == S_LINE || s->kind == S_ERR || s->kind == S_BARS) {
-                for (int j = 0; j < s->n; j++) {
-                    fprintf(f, "%d,%d,", i + 1, k + 1);
-                    csv_field(f, s->label);
-                    fprintf(f, ",%.10g,%.10g", s->x[j], s->y[j]);
-                    if (s->kind == S_ERR) fprintf(f, ",%.10g,%.10g\n", s->ylo[j], s->yhi[j]);
-                    else fprintf(f, ",,\n");
-                }
+                if (csv_points(f, i + 1, k + 1, s)) bad = 1;
             } else if (s->kind == S_HLINE || s->kind == S_VLINE || s->kind == S_HBAND) {
                 fprintf(f, "%d,%d,", i + 1, k + 1);
                 csv_field(f, s->label ? s->label : (s->kind == S_HBAND ? "band" : "reference line"));
@@ -1389,7 +1426,7 @@ int gq_plot_write_csv(const gq_plot *p, const char *csv_path, gq_error *err)
             }
         }
     }
-    int bad = ferror(f);
+    if (ferror(f)) bad = 1;
     if (fclose(f) != 0 || bad) return gq_error_set(err, GQ_EIO, csv_path, 0, NULL, "write failed");
     return GQ_OK;
 }

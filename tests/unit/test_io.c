@@ -352,6 +352,44 @@ START_TEST(test_junit)
 }
 END_TEST
 
+/* The data files' numbers are printf's %.9g, character for character, at
+** the edges of the format too (signed zero, subnormal, huge, rounding up to
+** a new power of ten, exponent switch points, a NaN). */
+START_TEST(test_csv_numbers_as_printf)
+{
+    char *dir = make_tmpdir(), data[300], p[400];
+    snprintf(data, sizeof data, "%s/data", dir);
+    static const double v[] = { -0.0, 4.9e-324, 2.2250738585072014e-308, 1.7976931348623157e308, 9.9999999951,
+                                0.000099999999951, 1e-5, 123456789.5, 1234567890123.0, -1.0 / 3.0, 0.1 + 0.2,
+                                -2.5e-300, 1e16, NAN, INFINITY, -INFINITY };
+    enum { N = sizeof v / sizeof v[0] };
+    gq_results *r = gq_results_alloc();
+    /* the store refuses non-finite values, so the table is put finite and then edited */
+    double fin[2 * N];
+    for (int i = 0; i < 2 * N; i++) fin[i] = 1.0;
+    ck_assert_int_eq(gq_results_put(r, "x.edge", "-", NULL, N, 2, fin, NULL, NULL, NULL), GQ_OK);
+    gq_value *e = &r->v[r->n - 1];
+    for (int i = 0; i < N; i++) {
+        e->data[2 * i] = v[i];
+        e->data[2 * i + 1] = -v[N - 1 - i];
+    }
+    gq_error err;
+    gq_error_clear(&err);
+    ck_assert_int_eq(gq_io_write_data_csv(data, r, &err), GQ_OK);
+    char want[4096] = "col_1,col_2\n";
+    for (int i = 0; i < N; i++) {
+        size_t l = strlen(want);
+        snprintf(want + l, sizeof want - l, "%.9g,%.9g\n", v[i], -v[N - 1 - i]);
+    }
+    snprintf(p, sizeof p, "%s/x.edge.csv", data);
+    char *t = gqt_slurp_must(p, NULL);
+    ck_assert_str_eq(t, want);
+    free(t);
+    gq_results_free(r);
+    rm_tree(dir);
+}
+END_TEST
+
 /* ---- results.json ------------------------------------------------------- */
 
 START_TEST(test_results_json_roundtrip)
@@ -651,6 +689,7 @@ Suite *suite_io(void)
     tcase_add_test(tc, test_sha256_nist);
     tcase_add_test(tc, test_sha256_file_and_manifest);
     tcase_add_test(tc, test_csv);
+    tcase_add_test(tc, test_csv_numbers_as_printf);
     tcase_add_test(tc, test_junit);
     tcase_add_test(tc, test_results_json_roundtrip);
     tcase_add_test(tc, test_dump_json_split_same_bytes);

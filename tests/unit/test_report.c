@@ -217,6 +217,45 @@ START_TEST(test_plot_pixels)
 }
 END_TEST
 
+/* A plot's CSV rows are "panel,series,"label",x,y,ylo,yhi" with printf's
+** %.10g digits, character for character, at the edges of the format too;
+** a label's quotes doubled; ylo and yhi only for error bars. */
+START_TEST(test_plot_csv_as_printf)
+{
+    static const double v[] = { -0.0, 4.9e-324, 1.7976931348623157e308, 9.99999999951, 0.0000999999999951,
+                                1e-5, 1234567890.5, -1.0 / 3.0, 0.1 + 0.2, NAN, INFINITY, -2.5e-300 };
+    enum { N = sizeof v / sizeof v[0] };
+    double x[N], y[N], lo[N], hi[N];
+    for (int i = 0; i < N; i++) {
+        x[i] = i * 0.1;
+        y[i] = v[i];
+        lo[i] = -v[N - 1 - i];
+        hi[i] = v[i] * 3;
+    }
+    gq_plot *p = gq_plot_alloc(1, 2, 6, 4);
+    ck_assert_int_eq(gq_plot_line(p, N, x, y, "a \"b\", c", NULL), GQ_OK);
+    ck_assert_int_eq(gq_plot_select(p, 1), GQ_OK);
+    ck_assert_int_eq(gq_plot_errorbars(p, N, y, x, lo, hi, NULL, NULL), GQ_OK);
+    char csv[512];
+    tpath(csv, sizeof csv, "edge.csv");
+    gq_error err;
+    gq_error_clear(&err);
+    ck_assert_int_eq(gq_plot_write_csv(p, csv, &err), GQ_OK);
+    gq_plot_free(p);
+    static char want[8192];
+    size_t l = (size_t)snprintf(want, sizeof want, "panel,series,label,x,y,ylo,yhi\n");
+    for (int i = 0; i < N; i++)
+        l += (size_t)snprintf(want + l, sizeof want - l, "1,1,\"a \"\"b\"\", c\",%.10g,%.10g,,\n", x[i], y[i]);
+    for (int i = 0; i < N; i++)
+        l += (size_t)snprintf(want + l, sizeof want - l, "2,1,\"\",%.10g,%.10g,%.10g,%.10g\n", y[i], x[i], lo[i], hi[i]);
+    long n = 0;
+    char *t = gqt_slurp(csv, &n);
+    ck_assert_ptr_nonnull(t);
+    ck_assert_str_eq(t, want);
+    free(t);
+}
+END_TEST
+
 /* The PNG writer: the pixels read back are the pixels written (RGB24, any
 ** stride), the file is 8-bit RGB; an unwritable path is GQ_EIO naming it. */
 START_TEST(test_png_writer_round_trip)
@@ -1285,6 +1324,7 @@ Suite *suite_report(void)
     tcase_add_test(tp, test_ticks_linear);
     tcase_add_test(tp, test_ticks_log);
     tcase_add_test(tp, test_plot_pixels);
+    tcase_add_test(tp, test_plot_csv_as_printf);
     tcase_add_test(tp, test_png_writer_round_trip);
     tcase_add_test(tp, test_plot_heatmap_colours);
     suite_add_tcase(s, tp);
