@@ -90,6 +90,19 @@ int gq_io_write_manifest(const char *dir, gq_error *err);
 ** with `grep -v '  report.pdf$' MANIFEST.sha256 | sha256sum`. */
 int gq_io_manifest_digest(const char *dir, const char *exclude, char hex[65], gq_error *err);
 
+/* The same two with a memo of the files' digests: a file hashed by an
+** earlier call with the same memo is not read again when its device, inode,
+** size, modification and status-change times are those it had then (the
+** pipeline: the package digest hashes every file but report.pdf, the
+** manifest after the report then hashes report.pdf alone). memo NULL: as
+** without. gq_manifest_memo_free accepts NULL. */
+typedef struct gq_manifest_memo gq_manifest_memo;
+gq_manifest_memo *gq_manifest_memo_alloc(void);
+void gq_manifest_memo_free(gq_manifest_memo *memo);
+int gq_io_write_manifest_memo(const char *dir, gq_manifest_memo *memo, gq_error *err);
+int gq_io_manifest_digest_memo(const char *dir, const char *exclude, gq_manifest_memo *memo, char hex[65],
+                               gq_error *err);
+
 /* SHA-256 of a file as 64 lower-case hex digits (NUL-terminated). GQ_EIO when
 ** the file cannot be read. */
 int gq_io_sha256_file(const char *path, char hex[65], gq_error *err);

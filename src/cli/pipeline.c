@@ -289,6 +289,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     gq_figcache *fcache = NULL;
     gq_json_pre *jpre = NULL;            /* results.json's analyses, formatted in the render stage */
     gq_report_pre *rpre = NULL;          /* the report's PDF document with its fonts, likewise */
+    gq_manifest_memo *memo = NULL;       /* the files' digests: hashed once for the package digest and the manifest */
     gq_diff *diff = NULL;
     gq_result_meta base_meta;
     memset(&base_meta, 0, sizeof base_meta);
@@ -537,7 +538,8 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     if ((rc = gq_io_write_results_json_pre(path, c, res, k, rr, info, jpre, err))) goto done;
     snprintf(path, sizeof path, "%s/junit.xml", staging);
     if ((rc = gq_io_write_junit_req(path, c, k, rr, err))) goto done;
-    if ((rc = gq_io_manifest_digest(staging, "report.pdf", info->package_digest, err))) goto done;
+    if (!(memo = gq_manifest_memo_alloc())) { rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); goto done; }
+    if ((rc = gq_io_manifest_digest_memo(staging, "report.pdf", memo, info->package_digest, err))) goto done;
     {
         char day[16] = "";
         for (int i = 0, j = 0; info->date_utc[i] && info->date_utc[i] != 'T' && j < 15; i++)
@@ -552,7 +554,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     stage_time(info, "report", t0);
     progress(o, "report %s", "", gq_wall_s() - t0);
 
-    if ((rc = gq_io_write_manifest(staging, err))) goto done;
+    if ((rc = gq_io_write_manifest_memo(staging, memo, err))) goto done;   /* hashes report.pdf, reuses the rest */
     rc = gq_pub_commit(pub, err); /* the one atomic step; unlocks */
     pub = NULL;
 
@@ -565,6 +567,7 @@ done:
     gq_figcache_free(fcache);
     gq_io_results_json_pre_free(jpre);
     gq_report_pre_free(rpre);
+    gq_manifest_memo_free(memo);
     gq_diff_free(diff);
     gq_checks_free(k);
     gq_req_results_free(rr);

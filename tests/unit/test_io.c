@@ -8,6 +8,7 @@
 #define _XOPEN_SOURCE 700
 #include <check.h>
 #include <ctype.h>
+#include <fcntl.h>
 #include <ftw.h>
 #include <jansson.h>
 #include <math.h>
@@ -352,6 +353,63 @@ START_TEST(test_junit)
 }
 END_TEST
 
+/* The digest memo: the manifest and the package digest with a memo are
+** those without, and a file changed after it was hashed is hashed again,
+** even with its size and modification time put back (its status-change
+** time moved); a file added later is listed. */
+START_TEST(test_manifest_memo)
+{
+    char *dir = make_tmpdir();
+    char p[256], q[256], h0[65], h1[65];
+    snprintf(p, sizeof p, "%s/a.txt", dir);
+    put_file(p, "first", 5);
+    snprintf(q, sizeof q, "%s/sub", dir);
+    ck_assert_int_eq(mkdir(q, 0777), 0);
+    for (int i = 0; i < 12; i++) {   /* more than the serial cut-off of the hashing loop */
+        char f[300], t[16];
+        snprintf(f, sizeof f, "%s/sub/f%02d", dir, i);
+        int n = snprintf(t, sizeof t, "file %d", i);
+        put_file(f, t, (size_t)n);
+    }
+    gq_error err;
+    gq_error_clear(&err);
+    gq_manifest_memo *memo = gq_manifest_memo_alloc();
+    ck_assert_ptr_nonnull(memo);
+    ck_assert_int_eq(gq_io_manifest_digest(dir, "r.pdf", h0, &err), GQ_OK);
+    ck_assert_int_eq(gq_io_manifest_digest_memo(dir, "r.pdf", memo, h1, &err), GQ_OK);
+    ck_assert_str_eq(h0, h1);
+    /* a.txt rewritten in place, same size, its modification time put back */
+    struct stat st;
+    ck_assert_int_eq(stat(p, &st), 0);
+    FILE *f = fopen(p, "r+");
+    ck_assert_ptr_nonnull(f);
+    fputs("FIRST", f);
+    fclose(f);
+    struct timespec tt[2] = { st.st_atim, st.st_mtim };
+    ck_assert_int_eq(utimensat(AT_FDCWD, p, tt, 0), 0);
+    snprintf(q, sizeof q, "%s/r.pdf", dir);   /* the file the digest left out, added */
+    put_file(q, "%PDF", 4);
+    ck_assert_int_eq(gq_io_manifest_digest_memo(dir, "r.pdf", memo, h1, &err), GQ_OK);
+    ck_assert_int_eq(gq_io_manifest_digest(dir, "r.pdf", h0, &err), GQ_OK);
+    ck_assert_str_eq(h0, h1);
+    ck_assert_int_eq(gq_io_write_manifest_memo(dir, memo, &err), GQ_OK);
+    snprintf(q, sizeof q, "%s/MANIFEST.sha256", dir);
+    char *m1 = gqt_slurp_must(q, NULL);
+    ck_assert_int_eq(gq_io_write_manifest(dir, &err), GQ_OK);
+    char *m0 = gqt_slurp_must(q, NULL);
+    ck_assert_str_eq(m0, m1);
+    char hx[65];
+    gq_io_sha256_hex("FIRST", 5, hx);
+    ck_assert_ptr_nonnull(strstr(m1, hx));
+    ck_assert_ptr_nonnull(strstr(m1, "  r.pdf\n"));
+    free(m0);
+    free(m1);
+    gq_manifest_memo_free(memo);
+    gq_manifest_memo_free(NULL);
+    rm_tree(dir);
+}
+END_TEST
+
 /* The data files' numbers are printf's %.9g, character for character, at
 ** the edges of the format too (signed zero, subnormal, huge, rounding up to
 ** a new power of ten, exponent switch points, a NaN). */
@@ -688,6 +746,7 @@ Suite *suite_io(void)
     TCase *tc = tcase_create("writers");
     tcase_add_test(tc, test_sha256_nist);
     tcase_add_test(tc, test_sha256_file_and_manifest);
+    tcase_add_test(tc, test_manifest_memo);
     tcase_add_test(tc, test_csv);
     tcase_add_test(tc, test_csv_numbers_as_printf);
     tcase_add_test(tc, test_junit);
