@@ -18,7 +18,8 @@ SAN     ?=
 DEPS_OK := $(BUILD)/.deps-ok
 
 PKG_CFLAGS = $(shell pkg-config --cflags $(PKGS) 2>/dev/null)
-PKG_LIBS   = $(shell pkg-config --libs $(PKGS) 2>/dev/null)
+# OSMesa is not linked: src/render/modeshape3d.c opens it at its first use (dlopen)
+PKG_LIBS   = $(shell pkg-config --libs $(filter-out osmesa,$(PKGS)) 2>/dev/null)
 GIT_COMMIT := $(shell git rev-parse HEAD 2>/dev/null || echo unknown)$(shell git diff --quiet HEAD -- 2>/dev/null || echo -dirty)
 
 CFLAGS  += -std=c11 $(OPT) -g -Wall -Wextra -Werror -fopenmp $(SAN) \

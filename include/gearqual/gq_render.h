@@ -161,6 +161,13 @@ typedef struct gq_ms3d gq_ms3d;
 ** rendered at ssaa (1..4) times the size and box-filtered (antialiasing).
 ** Plan once, render many. NULL with err filled when OSMesa fails. */
 gq_ms3d *gq_ms3d_alloc(int width_px, int height_px, int ssaa, gq_error *err);
+/* OSMesa is loaded at the first gq_ms3d_alloc (dlopen; GQ_EIO when it
+** cannot be). gq_ms3d_preload starts the loading on a thread of its own, so
+** that a run that will draw mode shapes has it loaded by then (about 75 ms
+** of relocations and constructors of OSMesa and LLVM); gq_ms3d_preload_wait
+** joins that thread (call it before the process ends). Both are idempotent. */
+void gq_ms3d_preload(void);
+void gq_ms3d_preload_wait(void);
 void gq_ms3d_free(gq_ms3d *r);
 
 /* Render one mode shape of the case's transmission: every stage side by side

@@ -298,6 +298,8 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     gq_pub *pub = NULL;
     int rc = GQ_OK;
     if (!info) return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
+    /* the 3-D renderer's library (OSMesa, LLVM), loaded beside the reading and the analyses */
+    if (!o->no_output) gq_ms3d_preload();
     fill_info(info, o);
     /* The model's matrices are small (tens of DOF): BLAS threads only contend
     ** with the analyses, which run concurrently on the cores. */
@@ -559,6 +561,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     pub = NULL;
 
 done:
+    gq_ms3d_preload_wait();
     sum->total_time_s = gq_wall_s() - t_all;
     gq_pub_abort(pub); /* a failed run: OUT as it was */
     for (int a = 0; a < gq_n_analyses && a < 64; a++)

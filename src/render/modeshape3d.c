@@ -20,7 +20,9 @@
 ** psi_i (carrier frame, Lin & Parker 1999), rotations are u/r with r the base
 ** radius (carrier: r_c), as in eq. 8-10 of the paper.
 */
+#include <dlfcn.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -31,6 +33,109 @@
 #include <cairo.h>
 
 #include "gq_render.h"
+
+/* ---- OSMesa, loaded at its first use. Linked in, it would be loaded at
+** the start of every process, and with it LLVM (llvmpipe): about 75 ms of
+** relocations and constructors before main() on the machines measured, most
+** of a command's start-up and paid also by every command that draws no mode
+** shape. So the library is opened with dlopen(3) once (pthread_once), its
+** functions taken by name with the types of <GL/gl.h> and <GL/osmesa.h>;
+** a run that will draw starts the loading on a thread of its own
+** (gq_ms3d_preload) so that it overlaps the analyses. */
+#define GQ_GL_FUNCS(X) \
+    X(glBegin) \
+    X(glClear) \
+    X(glClearColor) \
+    X(glColor3d) \
+    X(glColorMaterial) \
+    X(glDepthFunc) \
+    X(glDisable) \
+    X(glEnable) \
+    X(glEnd) \
+    X(glFinish) \
+    X(glGetError) \
+    X(glLightModelfv) \
+    X(glLightfv) \
+    X(glLineWidth) \
+    X(glLoadIdentity) \
+    X(glMaterialf) \
+    X(glMaterialfv) \
+    X(glMatrixMode) \
+    X(glNormal3d) \
+    X(glOrtho) \
+    X(glPixelStorei) \
+    X(glPolygonOffset) \
+    X(glPopMatrix) \
+    X(glPushMatrix) \
+    X(glReadPixels) \
+    X(glRotated) \
+    X(glShadeModel) \
+    X(glTranslated) \
+    X(glVertex3d) \
+    X(glViewport) \
+    X(OSMesaCreateContextExt) \
+    X(OSMesaMakeCurrent) \
+    X(OSMesaDestroyContext)
+
+static struct {
+#define X(f) __typeof__(&f) f;
+    GQ_GL_FUNCS(X)
+#undef X
+} gl;
+
+static pthread_once_t gl_once = PTHREAD_ONCE_INIT;
+static char gl_error[300];   /* empty when loaded */
+
+static void gl_load(void)
+{
+    static const char *const NAMES[] = {"libOSMesa.so.8", "libOSMesa.so"};
+    void *h = NULL;
+    for (size_t i = 0; i < sizeof NAMES / sizeof NAMES[0] && !h; i++) h = dlopen(NAMES[i], RTLD_NOW | RTLD_LOCAL);
+    if (!h) {
+        const char *e = dlerror();
+        snprintf(gl_error, sizeof gl_error, "cannot load OSMesa (libOSMesa.so.8, Debian package libosmesa6): %s",
+                 e ? e : "not found");
+        return;
+    }
+#define X(f)                                                                             \
+    if (!gl_error[0]) {                                                                  \
+        void *sym = dlsym(h, #f);                                                        \
+        if (sym) memcpy(&gl.f, &sym, sizeof sym);   /* POSIX: a function's address */     \
+        else snprintf(gl_error, sizeof gl_error, "OSMesa has no function %s", #f);       \
+    }
+    GQ_GL_FUNCS(X)
+#undef X
+    /* never closed: the library stays for the life of the process */
+}
+
+/* OSMesa loaded (waiting for a loading under way); GQ_EIO naming what is missing. */
+static int gl_ready(gq_error *err)
+{
+    pthread_once(&gl_once, gl_load);
+    return gl_error[0] ? gq_error_set(err, GQ_EIO, NULL, 0, NULL, "%s", gl_error) : GQ_OK;
+}
+
+static pthread_t preload_thread;
+static int preload_started;
+
+static void *preload_main(void *unused)
+{
+    (void)unused;
+    pthread_once(&gl_once, gl_load);
+    return NULL;
+}
+
+void gq_ms3d_preload(void)
+{
+    if (preload_started) return;
+    preload_started = pthread_create(&preload_thread, NULL, preload_main, NULL) == 0;
+}
+
+void gq_ms3d_preload_wait(void)
+{
+    if (preload_started) pthread_join(preload_thread, NULL);
+    preload_started = 0;
+}
 
 #define TILT_DEG 32.0       /* rotation of the view about the screen x axis */
 #define TOP_BAND 30         /* final-image pixels reserved for the title */
@@ -77,6 +182,7 @@ gq_ms3d *gq_ms3d_alloc(int width_px, int height_px, int ssaa, gq_error *err)
         gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "gq_ms3d_alloc: bad size %dx%d", width_px, height_px);
         return NULL;
     }
+    if (gl_ready(err)) return NULL;
     if (ssaa < 1) ssaa = 1;
     if (ssaa > 4) ssaa = 4;
     gq_ms3d *r = calloc(1, sizeof *r);
@@ -91,7 +197,7 @@ gq_ms3d *gq_ms3d_alloc(int width_px, int height_px, int ssaa, gq_error *err)
         gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory for a %dx%d rendering", width_px, height_px);
         return NULL;
     }
-    r->ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, NULL);
+    r->ctx = gl.OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, NULL);
     if (!r->ctx) {
         gq_ms3d_free(r);
         gq_error_set(err, GQ_EIO, NULL, 0, NULL, "OSMesa: cannot create an off-screen context");
@@ -103,7 +209,7 @@ gq_ms3d *gq_ms3d_alloc(int width_px, int height_px, int ssaa, gq_error *err)
 void gq_ms3d_free(gq_ms3d *r)
 {
     if (!r) return;
-    if (r->ctx) OSMesaDestroyContext(r->ctx);
+    if (r->ctx) gl.OSMesaDestroyContext(r->ctx);
     if (r->img) cairo_surface_destroy(r->img);
     free(r->glbuf);
     free(r->rb);
@@ -228,52 +334,52 @@ static int gear_outline(double rp, int z, double phase, int sign, double *px, do
 /* Extruded external outline between z0 and z1 (top face and side walls). */
 static void solid_external(const double *px, const double *py, int n, double z0, double z1)
 {
-    glBegin(GL_TRIANGLE_FAN);
-    glNormal3d(0, 0, 1);
-    glVertex3d(0, 0, z1);
-    for (int i = 0; i <= n; i++) glVertex3d(px[i % n], py[i % n], z1);
-    glEnd();
-    glBegin(GL_QUADS);
+    gl.glBegin(GL_TRIANGLE_FAN);
+    gl.glNormal3d(0, 0, 1);
+    gl.glVertex3d(0, 0, z1);
+    for (int i = 0; i <= n; i++) gl.glVertex3d(px[i % n], py[i % n], z1);
+    gl.glEnd();
+    gl.glBegin(GL_QUADS);
     for (int i = 0; i < n; i++) {
         int j = (i + 1) % n;
         double ex = px[j] - px[i], ey = py[j] - py[i], l = hypot(ex, ey);
         if (l <= 0) continue;
-        glNormal3d(ey / l, -ex / l, 0);
-        glVertex3d(px[i], py[i], z0); glVertex3d(px[j], py[j], z0);
-        glVertex3d(px[j], py[j], z1); glVertex3d(px[i], py[i], z1);
+        gl.glNormal3d(ey / l, -ex / l, 0);
+        gl.glVertex3d(px[i], py[i], z0); gl.glVertex3d(px[j], py[j], z0);
+        gl.glVertex3d(px[j], py[j], z1); gl.glVertex3d(px[i], py[i], z1);
     }
-    glEnd();
+    gl.glEnd();
 }
 
 /* Ring: inner toothed outline to an outer circle of radius ro. */
 static void solid_ring(const double *px, const double *py, int n, double ro, double z0, double z1)
 {
-    glBegin(GL_QUAD_STRIP);
-    glNormal3d(0, 0, 1);
+    gl.glBegin(GL_QUAD_STRIP);
+    gl.glNormal3d(0, 0, 1);
     for (int i = 0; i <= n; i++) {
         int k = i % n;
         double a = atan2(py[k], px[k]);
-        glVertex3d(px[k], py[k], z1);
-        glVertex3d(ro * cos(a), ro * sin(a), z1);
+        gl.glVertex3d(px[k], py[k], z1);
+        gl.glVertex3d(ro * cos(a), ro * sin(a), z1);
     }
-    glEnd();
-    glBegin(GL_QUADS);
+    gl.glEnd();
+    gl.glBegin(GL_QUADS);
     for (int i = 0; i < n; i++) {
         int j = (i + 1) % n;
         double ex = px[j] - px[i], ey = py[j] - py[i], l = hypot(ex, ey);
         if (l <= 0) continue;
-        glNormal3d(-ey / l, ex / l, 0);  /* facing the centre */
-        glVertex3d(px[i], py[i], z0); glVertex3d(px[i], py[i], z1);
-        glVertex3d(px[j], py[j], z1); glVertex3d(px[j], py[j], z0);
+        gl.glNormal3d(-ey / l, ex / l, 0);  /* facing the centre */
+        gl.glVertex3d(px[i], py[i], z0); gl.glVertex3d(px[i], py[i], z1);
+        gl.glVertex3d(px[j], py[j], z1); gl.glVertex3d(px[j], py[j], z0);
     }
     int nseg = 160;
     for (int i = 0; i < nseg; i++) {
         double a0 = 2 * GQ_PI * i / nseg, a1 = 2 * GQ_PI * (i + 1) / nseg;
-        glNormal3d(cos(0.5 * (a0 + a1)), sin(0.5 * (a0 + a1)), 0);
-        glVertex3d(ro * cos(a0), ro * sin(a0), z0); glVertex3d(ro * cos(a1), ro * sin(a1), z0);
-        glVertex3d(ro * cos(a1), ro * sin(a1), z1); glVertex3d(ro * cos(a0), ro * sin(a0), z1);
+        gl.glNormal3d(cos(0.5 * (a0 + a1)), sin(0.5 * (a0 + a1)), 0);
+        gl.glVertex3d(ro * cos(a0), ro * sin(a0), z0); gl.glVertex3d(ro * cos(a1), ro * sin(a1), z0);
+        gl.glVertex3d(ro * cos(a1), ro * sin(a1), z1); gl.glVertex3d(ro * cos(a0), ro * sin(a0), z1);
     }
-    glEnd();
+    gl.glEnd();
 }
 
 static void solid_disc(double r, double z0, double z1)
@@ -287,25 +393,25 @@ static void solid_disc(double r, double z0, double z1)
 static void solid_annulus(double ri, double ro, double z0, double z1)
 {
     int nseg = 160;
-    glBegin(GL_QUAD_STRIP);
-    glNormal3d(0, 0, 1);
+    gl.glBegin(GL_QUAD_STRIP);
+    gl.glNormal3d(0, 0, 1);
     for (int i = 0; i <= nseg; i++) {
         double a = 2 * GQ_PI * i / nseg;
-        glVertex3d(ri * cos(a), ri * sin(a), z1);
-        glVertex3d(ro * cos(a), ro * sin(a), z1);
+        gl.glVertex3d(ri * cos(a), ri * sin(a), z1);
+        gl.glVertex3d(ro * cos(a), ro * sin(a), z1);
     }
-    glEnd();
-    glBegin(GL_QUADS);
+    gl.glEnd();
+    gl.glBegin(GL_QUADS);
     for (int i = 0; i < nseg; i++) {
         double a0 = 2 * GQ_PI * i / nseg, a1 = 2 * GQ_PI * (i + 1) / nseg, am = 0.5 * (a0 + a1);
-        glNormal3d(cos(am), sin(am), 0);
-        glVertex3d(ro * cos(a0), ro * sin(a0), z0); glVertex3d(ro * cos(a1), ro * sin(a1), z0);
-        glVertex3d(ro * cos(a1), ro * sin(a1), z1); glVertex3d(ro * cos(a0), ro * sin(a0), z1);
-        glNormal3d(-cos(am), -sin(am), 0);
-        glVertex3d(ri * cos(a0), ri * sin(a0), z0); glVertex3d(ri * cos(a0), ri * sin(a0), z1);
-        glVertex3d(ri * cos(a1), ri * sin(a1), z1); glVertex3d(ri * cos(a1), ri * sin(a1), z0);
+        gl.glNormal3d(cos(am), sin(am), 0);
+        gl.glVertex3d(ro * cos(a0), ro * sin(a0), z0); gl.glVertex3d(ro * cos(a1), ro * sin(a1), z0);
+        gl.glVertex3d(ro * cos(a1), ro * sin(a1), z1); gl.glVertex3d(ro * cos(a0), ro * sin(a0), z1);
+        gl.glNormal3d(-cos(am), -sin(am), 0);
+        gl.glVertex3d(ri * cos(a0), ri * sin(a0), z0); gl.glVertex3d(ri * cos(a0), ri * sin(a0), z1);
+        gl.glVertex3d(ri * cos(a1), ri * sin(a1), z1); gl.glVertex3d(ri * cos(a1), ri * sin(a1), z0);
     }
-    glEnd();
+    gl.glEnd();
 }
 
 static void outline_line(const double *px, const double *py, int n, double z);
@@ -326,13 +432,13 @@ static double g_dash_m, g_gap_m;
 static void outline_line(const double *px, const double *py, int n, double z)
 {
     if (!(g_dash_m > 0)) {
-        glBegin(GL_LINE_LOOP);
-        for (int i = 0; i < n; i++) glVertex3d(px[i], py[i], z);
-        glEnd();
+        gl.glBegin(GL_LINE_LOOP);
+        for (int i = 0; i < n; i++) gl.glVertex3d(px[i], py[i], z);
+        gl.glEnd();
         return;
     }
     double period = g_dash_m + g_gap_m, pos = 0.0;  /* arc length into the period */
-    glBegin(GL_LINES);
+    gl.glBegin(GL_LINES);
     for (int i = 0; i < n; i++) {
         int j = (i + 1) % n;
         double ex = px[j] - px[i], ey = py[j] - py[i], L = hypot(ex, ey), t = 0.0;
@@ -341,45 +447,45 @@ static void outline_line(const double *px, const double *py, int n, double z)
             double left = on ? g_dash_m - pos : period - pos;
             double step = fmin(left, L - t);
             if (on) {
-                glVertex3d(px[i] + ex * t / L, py[i] + ey * t / L, z);
-                glVertex3d(px[i] + ex * (t + step) / L, py[i] + ey * (t + step) / L, z);
+                gl.glVertex3d(px[i] + ex * t / L, py[i] + ey * t / L, z);
+                gl.glVertex3d(px[i] + ex * (t + step) / L, py[i] + ey * (t + step) / L, z);
             }
             t += step;
             pos += step;
             if (pos >= period - 1e-15) pos = 0.0;
         }
     }
-    glEnd();
+    gl.glEnd();
 }
 
 static void set_colour(double t)
 {
     double rgb[3];
     gq_plot_colormap(GQ_CMAP_DISPLACEMENT, t, rgb);
-    glColor3d(rgb[0], rgb[1], rgb[2]);
+    gl.glColor3d(rgb[0], rgb[1], rgb[2]);
 }
 
 /* Line details on the top face of a body (local frame): pitch circle and a
 ** marker from the hub towards +x. */
 static void body_marks(double rp, double r_marker0, double r_marker1, double z)
 {
-    glDisable(GL_LIGHTING);
-    glColor3d(0.18, 0.18, 0.22);
+    gl.glDisable(GL_LIGHTING);
+    gl.glColor3d(0.18, 0.18, 0.22);
     circle_line(rp, z);
-    glBegin(GL_LINES);
-    glVertex3d(r_marker0, 0, z);
-    glVertex3d(r_marker1, 0, z);
-    glEnd();
-    glEnable(GL_LIGHTING);
+    gl.glBegin(GL_LINES);
+    gl.glVertex3d(r_marker0, 0, z);
+    gl.glVertex3d(r_marker1, 0, z);
+    gl.glEnd();
+    gl.glEnable(GL_LIGHTING);
 }
 
 typedef struct pose { double x, y, th_deg; } pose;
 
 static void push_pose(pose p)
 {
-    glPushMatrix();
-    glTranslated(p.x, p.y, 0);
-    glRotated(p.th_deg, 0, 0, 1);
+    gl.glPushMatrix();
+    gl.glTranslated(p.x, p.y, 0);
+    gl.glRotated(p.th_deg, 0, 0, 1);
 }
 
 /* Draw one stage: deformed solids (ghost == 0) or the undeformed dashed
@@ -403,7 +509,7 @@ static void draw_stage(const stage_geo *g, const stage_disp *d, double scale, co
             body_marks(g->rs, 0.0, 0.82 * g->rs, T + eps);
         }
         (void)lw;
-        glPopMatrix();
+        gl.glPopMatrix();
     }
     /* planets */
     for (int i = 0; i < g->np; i++) {
@@ -419,7 +525,7 @@ static void draw_stage(const stage_geo *g, const stage_disp *d, double scale, co
             solid_external(px, py, n, 0, T);
             body_marks(g->rp, 0.30 * g->rp, 0.82 * g->rp, T + eps);
         }
-        glPopMatrix();
+        gl.glPopMatrix();
     }
     /* ring */
     {
@@ -433,12 +539,12 @@ static void draw_stage(const stage_geo *g, const stage_disp *d, double scale, co
             set_colour(tcol[1 + g->np]);
             solid_ring(px, py, n, g->rr_out, 0, T);
             double mr = g->zr ? 2 * g->rr_in / g->zr : 0.0;
-            glPushMatrix();
-            glRotated(90.0 - g->phase_r * rad, 0, 0, 1);
+            gl.glPushMatrix();
+            gl.glRotated(90.0 - g->phase_r * rad, 0, 0, 1);
             body_marks(g->rr_in, g->rr_in + 1.5 * mr + 0.01 * g->R, g->rr_out - 0.01 * g->R, T + eps);
-            glPopMatrix();
+            gl.glPopMatrix();
         }
-        glPopMatrix();
+        gl.glPopMatrix();
     }
     /* carrier: a band through the planet centres and a boss on every pin, in front */
     {
@@ -453,26 +559,26 @@ static void draw_stage(const stage_geo *g, const stage_disp *d, double scale, co
             set_colour(tcol[2 + g->np]);
             solid_annulus(g->rc - bw, g->rc + bw, z0, z1);
             for (int i = 0; i < g->np; i++) {
-                glPushMatrix();
-                glTranslated(g->rc * cos(g->psi[i]), g->rc * sin(g->psi[i]), 0);
+                gl.glPushMatrix();
+                gl.glTranslated(g->rc * cos(g->psi[i]), g->rc * sin(g->psi[i]), 0);
                 solid_disc(boss, z0, z1 + 0.005 * g->R);
-                glPopMatrix();
+                gl.glPopMatrix();
             }
             /* marker: a dark dot between planet 1 and 2 */
             double am = g->np > 1 ? 0.5 * (g->psi[0] + g->psi[1]) : g->psi[0] + GQ_PI;
-            glDisable(GL_LIGHTING);
-            glColor3d(0.18, 0.18, 0.22);
-            glPushMatrix();
-            glTranslated(g->rc * cos(am), g->rc * sin(am), 0);
-            glBegin(GL_TRIANGLE_FAN);
-            glVertex3d(0, 0, z1 + eps);
+            gl.glDisable(GL_LIGHTING);
+            gl.glColor3d(0.18, 0.18, 0.22);
+            gl.glPushMatrix();
+            gl.glTranslated(g->rc * cos(am), g->rc * sin(am), 0);
+            gl.glBegin(GL_TRIANGLE_FAN);
+            gl.glVertex3d(0, 0, z1 + eps);
             for (int q = 0; q <= 24; q++)
-                glVertex3d(0.9 * bw * cos(2 * GQ_PI * q / 24), 0.9 * bw * sin(2 * GQ_PI * q / 24), z1 + eps);
-            glEnd();
-            glPopMatrix();
-            glEnable(GL_LIGHTING);
+                gl.glVertex3d(0.9 * bw * cos(2 * GQ_PI * q / 24), 0.9 * bw * sin(2 * GQ_PI * q / 24), z1 + eps);
+            gl.glEnd();
+            gl.glPopMatrix();
+            gl.glEnable(GL_LIGHTING);
         }
-        glPopMatrix();
+        gl.glPopMatrix();
     }
 }
 
@@ -481,7 +587,7 @@ static void project(const gq_ms3d *r, int j, double x, double y, double z, doubl
 {
     const viewport *v = &r->vp[j];
     double t = TILT_DEG * GQ_PI / 180.0;
-    /* glRotated(-TILT, 1, 0, 0): y' = y cos t + z sin t */
+    /* gl.glRotated(-TILT, 1, 0, 0): y' = y cos t + z sin t */
     double xe = x, ye = y * cos(t) + z * sin(t);
     double gx = v->vx + (xe / v->hw * 0.5 + 0.5) * v->vw;
     double gy = v->vy + (ye / v->hh * 0.5 + 0.5) * v->vh;
@@ -543,27 +649,27 @@ int gq_ms3d_render(gq_ms3d *r, const gq_case *c, const char *const *coord, int n
     for (int j = 0; j < ns; j++)
         for (int q = 0; q < geo[j].np + 3; q++) tcol[j][q] = tmax > 0 ? mag[j][q] / tmax : 0.0;
 
-    if (!OSMesaMakeCurrent(r->ctx, r->glbuf, GL_UNSIGNED_BYTE, r->RW, r->RH))
+    if (!gl.OSMesaMakeCurrent(r->ctx, r->glbuf, GL_UNSIGNED_BYTE, r->RW, r->RH))
         return gq_error_set(err, GQ_EIO, NULL, 0, NULL, "OSMesa: cannot bind the %dx%d buffer", r->RW, r->RH);
-    glViewport(0, 0, r->RW, r->RH);
-    glClearColor(1, 1, 1, 1);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LEQUAL);
-    glEnable(GL_NORMALIZE);
-    glShadeModel(GL_SMOOTH);
-    glEnable(GL_LIGHTING);
-    glEnable(GL_LIGHT0);
-    glEnable(GL_COLOR_MATERIAL);
-    glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE);
+    gl.glViewport(0, 0, r->RW, r->RH);
+    gl.glClearColor(1, 1, 1, 1);
+    gl.glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    gl.glEnable(GL_DEPTH_TEST);
+    gl.glDepthFunc(GL_LEQUAL);
+    gl.glEnable(GL_NORMALIZE);
+    gl.glShadeModel(GL_SMOOTH);
+    gl.glEnable(GL_LIGHTING);
+    gl.glEnable(GL_LIGHT0);
+    gl.glEnable(GL_COLOR_MATERIAL);
+    gl.glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE);
     GLfloat amb[4] = {0.38f, 0.38f, 0.40f, 1}, dif[4] = {0.72f, 0.72f, 0.70f, 1};
     GLfloat spe[4] = {0.28f, 0.28f, 0.28f, 1}, lpos[4] = {-0.35f, 0.55f, 1.0f, 0};
     GLfloat mspe[4] = {0.35f, 0.35f, 0.35f, 1};
-    glLightModelfv(GL_LIGHT_MODEL_AMBIENT, amb);
-    glLightfv(GL_LIGHT0, GL_DIFFUSE, dif);
-    glLightfv(GL_LIGHT0, GL_SPECULAR, spe);
-    glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, mspe);
-    glMaterialf(GL_FRONT_AND_BACK, GL_SHININESS, 28.0f);
+    gl.glLightModelfv(GL_LIGHT_MODEL_AMBIENT, amb);
+    gl.glLightfv(GL_LIGHT0, GL_DIFFUSE, dif);
+    gl.glLightfv(GL_LIGHT0, GL_SPECULAR, spe);
+    gl.glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, mspe);
+    gl.glMaterialf(GL_FRONT_AND_BACK, GL_SHININESS, 28.0f);
 
     double band_t = TOP_BAND * r->ss + 14 * r->ss, band_b = BOTTOM_BAND * r->ss;
     double vw = (double)r->RW / ns, vh = r->RH - band_t - band_b;
@@ -573,36 +679,36 @@ int gq_ms3d_render(gq_ms3d *r, const gq_case *c, const char *const *coord, int n
         double E = 1.06 * geo[j].R, mn = fmin(vw, vh);
         v->hw = E * vw / mn; v->hh = E * vh / mn;
         v->T = geo[j].T;
-        glViewport((GLint)lround(v->vx), (GLint)lround(v->vy), (GLsizei)lround(v->vw), (GLsizei)lround(v->vh));
-        glMatrixMode(GL_PROJECTION);
-        glLoadIdentity();
-        glOrtho(-v->hw, v->hw, -v->hh, v->hh, -10 * E, 10 * E);
-        glMatrixMode(GL_MODELVIEW);
-        glLoadIdentity();
-        glLightfv(GL_LIGHT0, GL_POSITION, lpos);
-        glRotated(-TILT_DEG, 1, 0, 0);
+        gl.glViewport((GLint)lround(v->vx), (GLint)lround(v->vy), (GLsizei)lround(v->vw), (GLsizei)lround(v->vh));
+        gl.glMatrixMode(GL_PROJECTION);
+        gl.glLoadIdentity();
+        gl.glOrtho(-v->hw, v->hw, -v->hh, v->hh, -10 * E, 10 * E);
+        gl.glMatrixMode(GL_MODELVIEW);
+        gl.glLoadIdentity();
+        gl.glLightfv(GL_LIGHT0, GL_POSITION, lpos);
+        gl.glRotated(-TILT_DEG, 1, 0, 0);
         /* solids pushed back a little so the outlines on their faces show */
-        glEnable(GL_POLYGON_OFFSET_FILL);
-        glPolygonOffset(1.0f, 2.0f);
-        glLineWidth((GLfloat)(1.1 * r->ss));
+        gl.glEnable(GL_POLYGON_OFFSET_FILL);
+        gl.glPolygonOffset(1.0f, 2.0f);
+        gl.glLineWidth((GLfloat)(1.1 * r->ss));
         draw_stage(&geo[j], &sd[j], scale, tcol[j], 0, 0);
-        glDisable(GL_POLYGON_OFFSET_FILL);
+        gl.glDisable(GL_POLYGON_OFFSET_FILL);
         /* ghost: undeformed, dashed grey */
-        glDisable(GL_LIGHTING);
-        glLineWidth((GLfloat)(1.0 * r->ss));
-        glColor3d(0.40, 0.40, 0.44);
+        gl.glDisable(GL_LIGHTING);
+        gl.glLineWidth((GLfloat)(1.0 * r->ss));
+        gl.glColor3d(0.40, 0.40, 0.44);
         g_dash_m = 0.010 * geo[j].R;
         g_gap_m = 0.008 * geo[j].R;
         draw_stage(&geo[j], &sd[j], 0.0, tcol[j], 1, 0);
         g_dash_m = g_gap_m = 0.0;
-        glEnable(GL_LIGHTING);
+        gl.glEnable(GL_LIGHTING);
     }
-    glFinish();
-    GLenum ge = glGetError();
+    gl.glFinish();
+    GLenum ge = gl.glGetError();
     if (ge != GL_NO_ERROR)
         return gq_error_set(err, GQ_EIO, NULL, 0, NULL, "OpenGL error 0x%04x while drawing", (unsigned)ge);
-    glPixelStorei(GL_PACK_ALIGNMENT, 1);
-    glReadPixels(0, 0, r->RW, r->RH, GL_RGBA, GL_UNSIGNED_BYTE, r->rb);
+    gl.glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    gl.glReadPixels(0, 0, r->RW, r->RH, GL_RGBA, GL_UNSIGNED_BYTE, r->rb);
 
     /* box filter ss x ss, flip to top-down, into the cairo image */
     cairo_surface_flush(r->img);

@@ -496,6 +496,11 @@ START_TEST(test_ms3d_deterministic)
     const char *const *names = hand_names();
     double q[36];
     for (int i = 0; i < 36; i++) q[i] = 0.1 * sin(1.3 * i + 0.5);
+    /* OSMesa loaded on a thread of its own (idempotent), then used here */
+    gq_ms3d_preload();
+    gq_ms3d_preload();
+    gq_ms3d_preload_wait();
+    gq_ms3d_preload_wait();
     gq_ms3d *a = gq_ms3d_alloc(400, 220, 2, &err);
     gq_ms3d *b = gq_ms3d_alloc(400, 220, 2, &err);
     ck_assert_ptr_nonnull(a);
