@@ -84,6 +84,7 @@ typedef struct gq_lti {
     double *q, *qd;     /* modal state */
     double *Qb, *Qdb;   /* modal chunk buffers */
     int chunk;
+    int npad;           /* modes padded to a multiple of 8 (the layout of coef, q, qd, Qb, Qdb) */
     int nsel;           /* outputs per step (n, or the selection of gq_lti_select) */
     double *phisel;     /* nsel x n rows of phi for the selected outputs, or NULL */
     struct lti_pack *pack; /* the outputs' rows of phi packed for the product (lti.c) */

@@ -34,8 +34,11 @@
 #define NGL 12        /* Gauss-Legendre points per sub-interval */
 #define LTI_CHUNK 256 /* steps per mode-to-physical product */
 
-/* coefficient arrays (each of length n): E11 E12 E21 E22, Hermite load
-** responses of q (WQ0..3) and q' (WV0..3), linear (LQ0 LQ1 LV0 LV1). */
+/* per mode: E11 E12 E21 E22, Hermite load responses of q (WQ0..3) and q'
+** (WV0..3), linear (LQ0 LQ1 LV0 LV1). Stored by groups of LTI_G modes
+** (lti_cf): group j's coefficient c of its 8 modes at coef[(j C_N + c) 8],
+** one vector; the modes padded to a multiple of 8 with zero coefficients
+** (a padded mode stays at rest). */
 enum { C_E11, C_E12, C_E21, C_E22, C_WQ0, C_WQ1, C_WQ2, C_WQ3, C_WV0, C_WV1, C_WV2, C_WV3,
        C_LQ0, C_LQ1, C_LV0, C_LV1, C_N };
 
@@ -172,6 +175,17 @@ static void load_resp(double w2, double c, double h, const gl_rule *gl, double w
 
 typedef double lti_v8 __attribute__((vector_size(8 * LTI_G)));
 
+/* coefficient c of mode group j (8 modes, one vector) */
+static double *lti_cf(const gq_lti *s, int j, int c) { return s->coef + ((size_t)j * C_N + (size_t)c) * LTI_G; }
+
+static double *lti_alloc64(size_t n)
+{
+    void *v = NULL;
+    if (posix_memalign(&v, 64, (n > 0 ? n : 1) * sizeof(double))) return NULL;
+    memset(v, 0, (n > 0 ? n : 1) * sizeof(double));
+    return v;
+}
+
 struct lti_pack {
     int n, ns, ngran;
     int *nm;     /* modes kept per granule */
@@ -235,8 +249,8 @@ static struct lti_pack *lti_pack_build(int n, int ns, const double *P, const dou
     return pk;
 }
 
-/* X (ns x nc, column-major) = P Q for the chunk Q (n x nc) */
-GQ_HOT static void lti_product(const struct lti_pack *pk, int nc, const double *restrict Q, double *restrict X)
+/* X (ns x nc, column-major) = P Q for the chunk Q (modes x nc, leading dimension ldq) */
+GQ_HOT static void lti_product(const struct lti_pack *pk, int nc, const double *restrict Q, int ldq, double *restrict X)
 {
     const int n = pk->n, ns = pk->ns;
     for (int g = 0; g < pk->ngran; g++) {
@@ -246,8 +260,8 @@ GQ_HOT static void lti_product(const struct lti_pack *pk, int nc, const double *
         int k = 0;
         for (; k + LTI_KB <= nc; k += LTI_KB) {
             lti_v8 acc[LTI_KB];
-            const double *q0 = Q + (size_t)k * n, *q1 = q0 + n, *q2 = q1 + n, *q3 = q2 + n, *q4 = q3 + n,
-                         *q5 = q4 + n, *q6 = q5 + n, *q7 = q6 + n; /* one base per step: no index arithmetic */
+            const double *q0 = Q + (size_t)k * ldq, *q1 = q0 + ldq, *q2 = q1 + ldq, *q3 = q2 + ldq, *q4 = q3 + ldq,
+                         *q5 = q4 + ldq, *q6 = q5 + ldq, *q7 = q6 + ldq; /* one base per step: no index arithmetic */
             _Pragma("GCC unroll 8") for (int t = 0; t < LTI_KB; t++) acc[t] = (lti_v8){ 0 };
             for (int j = 0; j < nm; j++) {
                 const lti_v8 p = P[j];
@@ -270,7 +284,7 @@ GQ_HOT static void lti_product(const struct lti_pack *pk, int nc, const double *
         }
         for (; k < nc; k++) {
             lti_v8 acc = { 0 };
-            const double *restrict q = Q + (size_t)k * n;
+            const double *restrict q = Q + (size_t)k * ldq;
             for (int j = 0; j < nm; j++) acc += P[j] * q[md[j]];
             double *x = X + (size_t)k * ns + r0;
             for (int r = 0; r < nr; r++) x[r] = acc[r];
@@ -313,11 +327,12 @@ gq_lti *gq_lti_alloc(int n, const double *M, const double *K, const gq_damping *
         s->cdamp = malloc((size_t)n * sizeof(double));
         s->gamma = malloc((size_t)n * sizeof(double));
         s->phi = malloc(nn * sizeof(double));
-        s->coef = calloc((size_t)C_N * (size_t)n, sizeof(double));
-        s->q = calloc((size_t)n, sizeof(double));
-        s->qd = calloc((size_t)n, sizeof(double));
-        s->Qb = malloc((size_t)n * LTI_CHUNK * sizeof(double));
-        s->Qdb = malloc((size_t)n * LTI_CHUNK * sizeof(double));
+        s->npad = (n + LTI_G - 1) / LTI_G * LTI_G;
+        s->coef = lti_alloc64((size_t)C_N * (size_t)s->npad);
+        s->q = lti_alloc64((size_t)s->npad);
+        s->qd = lti_alloc64((size_t)s->npad);
+        s->Qb = lti_alloc64((size_t)s->npad * LTI_CHUNK);
+        s->Qdb = lti_alloc64((size_t)s->npad * LTI_CHUNK);
     }
     if (!s || !B || !s->w_rad_s || !s->cdamp || !s->gamma || !s->phi || !s->coef || !s->q ||
         !s->qd || !s->Qb || !s->Qdb) {
@@ -381,19 +396,19 @@ int gq_lti_set_step(gq_lti *s, double h_s, gq_error *err)
         prop(w2, c, h_s, E);
         load_resp(w2, c, h_s, &gl, wq, wv);
         double g = -s->gamma[k]; /* modal load = -gamma a(t) */
-        double *cf = s->coef;
-        cf[C_E11 * n + k] = E[0];
-        cf[C_E12 * n + k] = E[1];
-        cf[C_E21 * n + k] = E[2];
-        cf[C_E22 * n + k] = E[3];
+        const int jg = k / LTI_G, l = k % LTI_G;
+        lti_cf(s, jg, C_E11)[l] = E[0];
+        lti_cf(s, jg, C_E12)[l] = E[1];
+        lti_cf(s, jg, C_E21)[l] = E[2];
+        lti_cf(s, jg, C_E22)[l] = E[3];
         for (int j = 0; j < 4; j++) {
-            cf[(C_WQ0 + j) * n + k] = g * wq[j];
-            cf[(C_WV0 + j) * n + k] = g * wv[j];
+            lti_cf(s, jg, C_WQ0 + j)[l] = g * wq[j];
+            lti_cf(s, jg, C_WV0 + j)[l] = g * wv[j];
         }
-        cf[C_LQ0 * n + k] = g * wq[4];
-        cf[C_LQ1 * n + k] = g * wq[5];
-        cf[C_LV0 * n + k] = g * wv[4];
-        cf[C_LV1 * n + k] = g * wv[5];
+        lti_cf(s, jg, C_LQ0)[l] = g * wq[4];
+        lti_cf(s, jg, C_LQ1)[l] = g * wq[5];
+        lti_cf(s, jg, C_LV0)[l] = g * wv[4];
+        lti_cf(s, jg, C_LV1)[l] = g * wv[5];
     }
     s->h_s = h_s;
     return GQ_OK;
@@ -403,8 +418,8 @@ int gq_lti_reset(gq_lti *s, const double *x0, const double *v0, gq_error *err)
 {
     (void)err;
     int n = s->n;
-    memset(s->q, 0, (size_t)n * sizeof(double));
-    memset(s->qd, 0, (size_t)n * sizeof(double));
+    memset(s->q, 0, (size_t)s->npad * sizeof(double));
+    memset(s->qd, 0, (size_t)s->npad * sizeof(double));
     /* q = Phi^T M x0 would need M; use Phi^-1 = Phi^T M via the solve
     ** Phi q = x0 (LAPACK dgesv) to stay independent of M here. */
     const double *src[2] = { x0, v0 };
@@ -459,6 +474,8 @@ int gq_lti_select(gq_lti *s, int nsel, const int *idx, gq_error *err)
     return GQ_OK;
 }
 
+/* One step of every mode group: (q, q') from (x, v) and the load terms g
+** (4 Hermite or 2 linear), in the order of the recursion's formula. */
 GQ_HOT
 int gq_lti_run(gq_lti *s, int nsteps, const double *a, const double *da, double *X,
                double *V, gq_error *err)
@@ -467,47 +484,39 @@ int gq_lti_run(gq_lti *s, int nsteps, const double *a, const double *da, double 
         return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "gq_lti_run: bad arguments");
     if (!(s->h_s > 0.0))
         return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "gq_lti_run: step not planned");
-    const int n = s->n;
+    const int np = s->npad, ng = np / LTI_G;
     const double h = s->h_s;
-    const double *cf = s->coef;
-    const double *E11 = cf + C_E11 * n, *E12 = cf + C_E12 * n, *E21 = cf + C_E21 * n,
-                 *E22 = cf + C_E22 * n;
-    double *q = s->q, *qd = s->qd;
+    const lti_v8 *restrict cf = (const lti_v8 *)__builtin_assume_aligned(s->coef, 64);
     for (int k0 = 0; k0 < nsteps; k0 += s->chunk) {
         int nc = nsteps - k0 < s->chunk ? nsteps - k0 : s->chunk;
         for (int kk = 0; kk < nc; kk++) {
             int k = k0 + kk;
-            double *Qc = s->Qb + (size_t)kk * n, *Qdc = s->Qdb + (size_t)kk * n;
+            /* the previous state: the chunk's previous row, or (q, q') */
+            const lti_v8 *restrict xp = (const lti_v8 *)__builtin_assume_aligned(kk ? s->Qb + (size_t)(kk - 1) * np : s->q, 64);
+            const lti_v8 *restrict vp = (const lti_v8 *)__builtin_assume_aligned(kk ? s->Qdb + (size_t)(kk - 1) * np : s->qd, 64);
+            lti_v8 *restrict xo = (lti_v8 *)__builtin_assume_aligned(s->Qb + (size_t)kk * np, 64);
+            lti_v8 *restrict vo = (lti_v8 *)__builtin_assume_aligned(s->Qdb + (size_t)kk * np, 64);
             if (da) {
                 const double g0 = a[k], g1 = h * da[k], g2 = a[k + 1], g3 = h * da[k + 1];
-                const double *q0 = cf + C_WQ0 * n, *q1 = cf + C_WQ1 * n, *q2 = cf + C_WQ2 * n,
-                             *q3 = cf + C_WQ3 * n, *v0 = cf + C_WV0 * n, *v1 = cf + C_WV1 * n,
-                             *v2 = cf + C_WV2 * n, *v3 = cf + C_WV3 * n;
-#pragma omp simd
-                for (int m = 0; m < n; m++) {
-                    double x = q[m], v = qd[m];
-                    double xn = E11[m] * x + E12[m] * v + q0[m] * g0 + q1[m] * g1 + q2[m] * g2 + q3[m] * g3;
-                    double vn = E21[m] * x + E22[m] * v + v0[m] * g0 + v1[m] * g1 + v2[m] * g2 + v3[m] * g3;
-                    q[m] = Qc[m] = xn;
-                    qd[m] = Qdc[m] = vn;
+                for (int j = 0; j < ng; j++) {
+                    const lti_v8 *c = cf + (size_t)j * C_N, x = xp[j], v = vp[j];
+                    xo[j] = c[C_E11] * x + c[C_E12] * v + c[C_WQ0] * g0 + c[C_WQ1] * g1 + c[C_WQ2] * g2 + c[C_WQ3] * g3;
+                    vo[j] = c[C_E21] * x + c[C_E22] * v + c[C_WV0] * g0 + c[C_WV1] * g1 + c[C_WV2] * g2 + c[C_WV3] * g3;
                 }
             } else {
                 const double g0 = a[k], g1 = a[k + 1];
-                const double *q0 = cf + C_LQ0 * n, *q1 = cf + C_LQ1 * n, *v0 = cf + C_LV0 * n,
-                             *v1 = cf + C_LV1 * n;
-#pragma omp simd
-                for (int m = 0; m < n; m++) {
-                    double x = q[m], v = qd[m];
-                    double xn = E11[m] * x + E12[m] * v + q0[m] * g0 + q1[m] * g1;
-                    double vn = E21[m] * x + E22[m] * v + v0[m] * g0 + v1[m] * g1;
-                    q[m] = Qc[m] = xn;
-                    qd[m] = Qdc[m] = vn;
+                for (int j = 0; j < ng; j++) {
+                    const lti_v8 *c = cf + (size_t)j * C_N, x = xp[j], v = vp[j];
+                    xo[j] = c[C_E11] * x + c[C_E12] * v + c[C_LQ0] * g0 + c[C_LQ1] * g1;
+                    vo[j] = c[C_E21] * x + c[C_E22] * v + c[C_LV0] * g0 + c[C_LV1] * g1;
                 }
             }
         }
+        memcpy(s->q, s->Qb + (size_t)(nc - 1) * np, (size_t)np * sizeof(double));
+        memcpy(s->qd, s->Qdb + (size_t)(nc - 1) * np, (size_t)np * sizeof(double));
         const int ns = s->nsel;
-        lti_product(s->pack, nc, s->Qb, X + (size_t)k0 * ns);
-        if (V) lti_product(s->pack, nc, s->Qdb, V + (size_t)k0 * ns);
+        lti_product(s->pack, nc, s->Qb, np, X + (size_t)k0 * ns);
+        if (V) lti_product(s->pack, nc, s->Qdb, np, V + (size_t)k0 * ns);
     }
     return GQ_OK;
 }

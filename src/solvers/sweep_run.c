@@ -8,6 +8,7 @@
 ** against instantaneous frequency of figs 13-14). See gq_sweep.h.
 */
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -18,7 +19,12 @@
 #include "gq_ode.h"
 #include "gq_sweep.h"
 
-#define SW_CHUNK 2048 /* samples per reduction chunk */
+#define SW_CHUNK 2048 /* samples per reduction chunk: sample k's time is t0 + (k + 1) h from its start */
+/* LTI steps per recursion, product and reduction pass inside a chunk: X and V
+** (n x SW_SUB each) stay in the core's L2 between the product and the
+** reduction; the sample times are still those of the chunk, so the results
+** do not depend on SW_SUB (same bits) */
+#define SW_SUB 256
 
 /* ---- profile (eq. 21-22) ------------------------------------------------- */
 
@@ -386,7 +392,8 @@ static int hermite_extremum(double x0, double v0, double x1, double v1, double h
     return 1;
 }
 
-/* Reduce ns samples X, V (n x ns) at times t0 + (k+1) h (the last one at t_last).
+/* Reduce samples k1 .. k2-1 of a chunk of ns samples at times t0 + (k+1) h
+** (the last one, k = ns - 1, at t_last); X, V (n x (k2 - k1)) hold them.
 **
 ** Per sample, three passes over the coordinates:
 **   1. candidates for refinement: v changes sign between the samples AND
@@ -400,8 +407,8 @@ static int hermite_extremum(double x0, double v0, double x1, double v1, double h
 ** The order of the updates is that of the plain loop (extremum, then the
 ** sample), so the result is the same as refining every sign change. */
 GQ_HOT
-static void reduce(gq_sweep_out *o, const double *X, const double *V, int ns, double t0,
-                   double h, double t_last)
+static void reduce_part(gq_sweep_out *o, const double *X, const double *V, int k1, int k2, int ns, double t0,
+                        double h, double t_last)
 {
     const int n = o->n;
     if (!o->have_last) { /* at rest at t = 0 */
@@ -414,30 +421,27 @@ static void reduce(gq_sweep_out *o, const double *X, const double *V, int ns, do
     }
     double *restrict xl = o->xl, *restrict vl = o->vl, *restrict pk = o->peak_m,
            *restrict pt = o->peak_t_s;
-    enum { MAXC = 256 };
-    int cand[MAXC];
-    for (int k = 0; k < ns; k++) {
+    enum { MAXC = 64 }; /* coordinates per candidate mask */
+    for (int k = k1; k < k2; k++) {
         double t = k == ns - 1 ? t_last : t0 + (k + 1) * h, hh = t - o->tl;
-        const double *restrict x = X + (size_t)k * n, *restrict v = V + (size_t)k * n;
+        const double *restrict x = X + (size_t)(k - k1) * n, *restrict v = V + (size_t)(k - k1) * n;
         int b = bin_of(o, t);
         double *restrict mn = o->bin_min + (size_t)b * n, *restrict mx = o->bin_max + (size_t)b * n;
         const double c427 = 4.0 / 27.0 * hh * (1.0 + 1e-12);
         for (int i0 = 0; i0 < n; i0 += MAXC) {
             int i1 = i0 + MAXC < n ? i0 + MAXC : n;
-            int any = 0;
-#pragma omp simd reduction(| : any)
+            uint64_t cm = 0; /* bit i - i0: coordinate i is a candidate */
+#pragma omp simd reduction(| : cm)
             for (int i = i0; i < i1; i++) { /* pass 1, branch-free */
                 double a0 = fabs(xl[i]), a1 = fabs(x[i]), ax = a0 > a1 ? a0 : a1;
                 double ub = ax * (1.0 + 1e-12) + c427 * (fabs(vl[i]) + fabs(v[i]));
-                int c = (vl[i] * v[i] < 0.0) & ((ub > mx[i]) | (-ub < mn[i]));
-                cand[i - i0] = c;
-                any |= c;
+                uint64_t c = (vl[i] * v[i] < 0.0) & ((ub > mx[i]) | (-ub < mn[i]));
+                cm |= c << (i - i0);
             }
-            if (!any) continue;
-            for (int i = i0; i < i1; i++) { /* pass 2 */
+            for (; cm; cm &= cm - 1) { /* pass 2, the candidates in ascending order */
+                const int i = i0 + __builtin_ctzll(cm);
                 double sx, xe;
-                if (cand[i - i0] && hermite_extremum(xl[i], vl[i], x[i], v[i], hh, &sx, &xe))
-                    note(o, i, o->tl + sx * hh, xe);
+                if (hermite_extremum(xl[i], vl[i], x[i], v[i], hh, &sx, &xe)) note(o, i, o->tl + sx * hh, xe);
             }
         }
 #pragma omp simd
@@ -452,7 +456,12 @@ static void reduce(gq_sweep_out *o, const double *X, const double *V, int ns, do
         }
         o->tl = t;
     }
-    o->nsamples += ns;
+    o->nsamples += k2 - k1;
+}
+
+static void reduce(gq_sweep_out *o, const double *X, const double *V, int ns, double t0, double h, double t_last)
+{
+    reduce_part(o, X, V, 0, ns, ns, t0, h, t_last);
 }
 
 static void finish(const gq_sweep_profile *p, gq_sweep_out *o)
@@ -510,8 +519,11 @@ int gq_sweep_run_lti(const gq_sweep_profile *p, const gq_sweep_grid *g, gq_lti *
         if ((rc = gq_lti_set_step(s, b->h_s, err))) goto done;
         for (int k0 = 0; k0 < b->nsteps; k0 += SW_CHUNK) {
             int nc = b->nsteps - k0 < SW_CHUNK ? b->nsteps - k0 : SW_CHUNK;
-            if ((rc = lti_chunk(p, b, k0, nc, s, a, da, X, V, err))) goto done;
-            reduce(o, X, V, nc, grid_t(b, k0), b->h_s, grid_t(b, k0 + nc));
+            for (int k1 = 0; k1 < nc; k1 += SW_SUB) {
+                int k2 = nc - k1 < SW_SUB ? nc : k1 + SW_SUB;
+                if ((rc = lti_chunk(p, b, k0 + k1, k2 - k1, s, a, da, X, V, err))) goto done;
+                reduce_part(o, X, V, k1, k2, nc, grid_t(b, k0), b->h_s, grid_t(b, k0 + nc));
+            }
             o->nsteps += nc;
         }
     }
