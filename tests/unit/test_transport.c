@@ -223,14 +223,14 @@ START_TEST(test_lti_product_dense)
     double cmax[N] = { 0 }, worst = 0.0;
     for (int m = 0; m < N; m++)
         for (int i = 0; i < N; i++) cmax[m] = fmax(cmax[m], fabs(s->phi[i + N * m]));
-    for (int k = 0; k < NS; k++) /* the modal states of the run: the chunk buffers */
+    for (int k = 0; k < NS; k++) /* the modal states of the run: the chunk buffers (leading dimension npad) */
         for (int i = 0; i < N; i++) {
             double xr = 0.0, vr = 0.0, sx = 0.0, sv = 0.0;
             for (int m = 0; m < N; m++) {
-                xr += s->phi[i + N * m] * s->Qb[m + N * k];
-                vr += s->phi[i + N * m] * s->Qdb[m + N * k];
-                sx += cmax[m] * fabs(s->Qb[m + N * k]);
-                sv += cmax[m] * fabs(s->Qdb[m + N * k]);
+                xr += s->phi[i + N * m] * s->Qb[m + (size_t)s->npad * k];
+                vr += s->phi[i + N * m] * s->Qdb[m + (size_t)s->npad * k];
+                sx += cmax[m] * fabs(s->Qb[m + (size_t)s->npad * k]);
+                sv += cmax[m] * fabs(s->Qdb[m + (size_t)s->npad * k]);
             }
             ck_assert_double_gt(sx, 0.0);
             double ex = fabs(X[i + N * k] - xr) / sx, ev = fabs(V[i + N * k] - vr) / sv;
