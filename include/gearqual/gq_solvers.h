@@ -88,6 +88,7 @@ typedef struct gq_lti {
     int nsel;           /* outputs per step (n, or the selection of gq_lti_select) */
     double *phisel;     /* nsel x n rows of phi for the selected outputs, or NULL */
     struct lti_pack *pack; /* the outputs' rows of phi packed for the product (lti.c) */
+    struct lti_pack *gpack; /* the same rows grouped by their modes (gq_lti_run_grouped) */
 } gq_lti;
 
 /* Eigen-solve (K - w^2 M) phi = 0 (LAPACKE dsygvd), damping per mode from d,
@@ -116,6 +117,15 @@ int gq_lti_select(gq_lti *s, int nsel, const int *idx, gq_error *err);
 ** receive the physical displacement (m) and velocity (m/s) after each step. */
 int gq_lti_run(gq_lti *s, int nsteps, const double *a, const double *da,
                double *X, double *V, gq_error *err);
+
+/* The same with the output rows in the order gq_lti_grouped_rows gives
+** (row r of X and V is output row rows[r]: coordinate, or selection entry):
+** rows whose modes are the same share the product's vectors, so fewer round-
+** off zeros are carried (in the flagship 132 of 156 mode columns a step).
+** Each row has the same bits as from gq_lti_run. */
+int gq_lti_run_grouped(gq_lti *s, int nsteps, const double *a, const double *da, double *X, double *V,
+                       gq_error *err);
+const int *gq_lti_grouped_rows(const gq_lti *s);
 
 /* ---- frequency response (src/solvers/frf.c) ----------------------------- */
 

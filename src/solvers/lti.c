@@ -166,8 +166,14 @@ static void load_resp(double w2, double c, double h, const gl_rule *gl, double w
 ** LTI_KB steps share each granule column, their sums held in vector
 ** registers and swept mode by mode in ascending order: every output is one
 ** chain over its non-zero modes in that order (a zero a granule carries adds
-** an exact +-0), so a coordinate has the same bits whatever rows are output
-** with it, and the clones (AVX-512, AVX2, default) give the same bits.
+** an exact +-0: the sum starts at +0 and never becomes -0), so a coordinate
+** has the same bits whatever rows are output with it, and the clones
+** (AVX-512, AVX2, default) give the same bits. A second packing
+** (gq_lti_run_grouped) puts rows of the same mode pattern into the same
+** granules (lti_group_rows), where that carries fewer columns: in the
+** flagship the central members' lateral rows (12 modes), the rotational and
+** second-stage rows (24) and the first stage's planet rows (36) fill 132
+** columns a step instead of 156.
 */
 #define LTI_G 8         /* rows per granule: one AVX-512 vector */
 #define LTI_KB 8        /* steps per pass over a granule's modes */
@@ -188,55 +194,169 @@ static double *lti_alloc64(size_t n)
 
 struct lti_pack {
     int n, ns, ngran;
-    int *nm;     /* modes kept per granule */
-    int *mode;   /* ngran x n: each granule's kept modes, ascending */
-    double *val; /* ngran x n x LTI_G: each granule's kept modes' 8 rows (64-byte aligned) */
+    int *r0, *nr; /* each granule's first output row and its rows (<= LTI_G) */
+    int *row;     /* ns: output row r holds row row[r] of P (identity unless grouped) */
+    int *nm;      /* modes kept per granule */
+    int *mode;    /* ngran x n: each granule's kept modes, ascending */
+    double *val;  /* ngran x n x LTI_G: each granule's kept modes' 8 rows (64-byte aligned) */
 };
 
 static void lti_pack_free(struct lti_pack *pk)
 {
     if (!pk) return;
+    free(pk->r0);
+    free(pk->nr);
+    free(pk->row);
     free(pk->nm);
     free(pk->mode);
     free(pk->val);
     free(pk);
 }
 
-/* Pack the ns x n rows P (leading dimension ns) of the n x n phi. NULL: out of memory. */
-static struct lti_pack *lti_pack_build(int n, int ns, const double *P, const double *phi)
+/* The grouped order of the ns rows of P whose kept modes are keep[i n + m]:
+** rows of the same pattern together, patterns of more modes first; each
+** pattern fills whole granules, and its remainder fills the room left in an
+** earlier granule whose modes include its own (the union, and so the
+** granule's work, does not grow), else opens a granule. Fills row[] and the
+** granules' r0, nr; returns the granule count. */
+static int lti_group_rows(int n, int ns, const unsigned char *keep, int *row, int *r0, int *nr)
+{
+    int *cnt = malloc((size_t)ns * sizeof *cnt), *ord = malloc((size_t)ns * sizeof *ord);
+    int *gof = malloc((size_t)ns * sizeof *gof), *seq = malloc((size_t)ns * sizeof *seq);
+    int ng = 0;
+    if (!cnt || !ord || !gof || !seq) {
+        ng = -1;
+        goto done;
+    }
+    for (int i = 0; i < ns; i++) {
+        cnt[i] = 0;
+        for (int m = 0; m < n; m++) cnt[i] += keep[(size_t)i * n + m];
+        ord[i] = i;
+    }
+    for (int i = 1; i < ns; i++) /* insertion sort: more modes first, then by pattern, then by row */
+        for (int j = i; j > 0; j--) {
+            int a = ord[j - 1], b = ord[j];
+            int c = cnt[b] != cnt[a] ? (cnt[b] > cnt[a] ? -1 : 1) : memcmp(keep + (size_t)b * n, keep + (size_t)a * n, (size_t)n);
+            if (c < 0 || (c == 0 && b < a)) {
+                ord[j - 1] = b;
+                ord[j] = a;
+            } else
+                break;
+        }
+    /* gof[i]: the granule of sorted row i; a granule's modes are those of its first row */
+    int *lead = seq;  /* per granule: the sorted index of its first row */
+    int *fill = cnt;  /* per granule: its rows (cnt is not needed after the sort) */
+    for (int i = 0; i < ns;) {
+        int j = i;
+        while (j < ns && memcmp(keep + (size_t)ord[j] * n, keep + (size_t)ord[i] * n, (size_t)n) == 0) j++;
+        int c = j - i, q = i;
+        for (; c >= LTI_G; c -= LTI_G) { /* whole granules */
+            for (int r = 0; r < LTI_G; r++) gof[q++] = ng;
+            lead[ng] = i;
+            fill[ng++] = LTI_G;
+        }
+        for (int g = 0; g < ng && c > 0; g++) { /* the room of a granule that already has these modes */
+            if (fill[g] == LTI_G) continue;
+            const unsigned char *u = keep + (size_t)ord[lead[g]] * n, *w = keep + (size_t)ord[i] * n;
+            int sub = 1;
+            for (int m = 0; m < n && sub; m++) sub = !w[m] || u[m];
+            for (; sub && c > 0 && fill[g] < LTI_G; c--, fill[g]++) gof[q++] = g;
+        }
+        if (c > 0) { /* a new granule, its room for later patterns */
+            lead[ng] = i;
+            fill[ng] = c;
+            for (; c > 0; c--) gof[q++] = ng;
+            ng++;
+        }
+        i = j;
+    }
+    /* output order: granule by granule, each granule's rows in sorted order */
+    int r = 0;
+    for (int g = 0; g < ng; g++) {
+        r0[g] = r;
+        for (int i = 0; i < ns; i++)
+            if (gof[i] == g) row[r++] = ord[i];
+        nr[g] = r - r0[g];
+    }
+done:
+    free(cnt);
+    free(ord);
+    free(gof);
+    free(seq);
+    return ng;
+}
+
+/* modes kept by any of the nr rows rows[] */
+static int lti_union(int n, const unsigned char *keep, const int *rows, int nr)
+{
+    int c = 0;
+    for (int m = 0; m < n; m++) {
+        int any = 0;
+        for (int r = 0; r < nr; r++) any |= keep[(size_t)rows[r] * n + m];
+        c += any;
+    }
+    return c;
+}
+
+/* Pack the ns x n rows P (leading dimension ns) of the n x n phi: granules of
+** LTI_G consecutive rows, or (grouped) of the rows of lti_group_rows' order
+** when that carries fewer mode columns (else consecutive ones too).
+** NULL: out of memory. */
+static struct lti_pack *lti_pack_build(int n, int ns, const double *P, const double *phi, int grouped)
 {
     struct lti_pack *pk = gq_calloc(1, sizeof *pk);
     if (!pk) return NULL;
     pk->n = n;
     pk->ns = ns;
-    pk->ngran = (ns + LTI_G - 1) / LTI_G;
-    size_t nv = (size_t)pk->ngran * (size_t)n * LTI_G;
-    void *v = NULL;
-    pk->nm = calloc((size_t)pk->ngran, sizeof *pk->nm);
-    pk->mode = calloc((size_t)pk->ngran * (size_t)n, sizeof *pk->mode);
     double *cmax = calloc((size_t)n, sizeof *cmax);
-    if (posix_memalign(&v, 64, nv * sizeof(double))) v = NULL;
-    pk->val = v;
-    if (!pk->nm || !pk->mode || !pk->val || !cmax) {
-        free(cmax);
-        lti_pack_free(pk);
-        return NULL;
-    }
-    memset(pk->val, 0, nv * sizeof(double));
+    unsigned char *keep = calloc((size_t)ns * (size_t)n, 1);
+    pk->r0 = calloc((size_t)ns + 1, sizeof *pk->r0);
+    pk->nr = calloc((size_t)ns + 1, sizeof *pk->nr);
+    pk->row = calloc((size_t)ns + 1, sizeof *pk->row);
+    if (!cmax || !keep || !pk->r0 || !pk->nr || !pk->row) goto nomem;
     for (int m = 0; m < n; m++)
         for (int i = 0; i < n; i++) {
             double a = fabs(phi[i + (size_t)m * n]);
             cmax[m] = a > cmax[m] ? a : cmax[m];
         }
+    for (int i = 0; i < ns; i++)
+        for (int m = 0; m < n; m++)
+            keep[(size_t)i * n + m] = fabs(P[i + (size_t)m * ns]) > LTI_ZERO_EPS * n * DBL_EPSILON * cmax[m];
+    if (grouped) {
+        if ((pk->ngran = lti_group_rows(n, ns, keep, pk->row, pk->r0, pk->nr)) < 0) goto nomem;
+        /* the grouping only where it carries fewer mode columns than consecutive granules */
+        long cg = 0, ci = 0;
+        for (int g = 0; g < pk->ngran; g++) cg += lti_union(n, keep, pk->row + pk->r0[g], pk->nr[g]);
+        for (int r0 = 0; r0 < ns; r0 += LTI_G) {
+            int id[LTI_G];
+            for (int r = 0; r < LTI_G && r0 + r < ns; r++) id[r] = r0 + r;
+            ci += lti_union(n, keep, id, ns - r0 < LTI_G ? ns - r0 : LTI_G);
+        }
+        if (cg >= ci) grouped = 0;
+    }
+    if (!grouped) {
+        pk->ngran = (ns + LTI_G - 1) / LTI_G;
+        for (int g = 0; g < pk->ngran; g++) {
+            pk->r0[g] = g * LTI_G;
+            pk->nr[g] = ns - g * LTI_G < LTI_G ? ns - g * LTI_G : LTI_G;
+        }
+        for (int i = 0; i < ns; i++) pk->row[i] = i;
+    }
+    size_t nv = (size_t)pk->ngran * (size_t)n * LTI_G;
+    void *v = NULL;
+    pk->nm = calloc((size_t)pk->ngran + 1, sizeof *pk->nm);
+    pk->mode = calloc((size_t)pk->ngran * (size_t)n + 1, sizeof *pk->mode);
+    if (posix_memalign(&v, 64, (nv + 1) * sizeof(double))) v = NULL;
+    pk->val = v;
+    if (!pk->nm || !pk->mode || !pk->val) goto nomem;
+    memset(pk->val, 0, nv * sizeof(double));
     for (int g = 0; g < pk->ngran; g++) {
-        int r0 = g * LTI_G, nr = ns - r0 < LTI_G ? ns - r0 : LTI_G;
         for (int m = 0; m < n; m++) {
-            const double tol = LTI_ZERO_EPS * n * DBL_EPSILON * cmax[m];
             double col[LTI_G] = { 0 };
             int any = 0;
-            for (int r = 0; r < nr; r++) {
-                double a = P[r0 + r + (size_t)m * ns];
-                col[r] = fabs(a) > tol ? a : 0.0;
+            for (int r = 0; r < pk->nr[g]; r++) {
+                const int i = pk->row[pk->r0[g] + r];
+                col[r] = keep[(size_t)i * n + m] ? P[i + (size_t)m * ns] : 0.0;
                 any |= col[r] != 0.0;
             }
             if (!any) continue;
@@ -246,7 +366,13 @@ static struct lti_pack *lti_pack_build(int n, int ns, const double *P, const dou
         }
     }
     free(cmax);
+    free(keep);
     return pk;
+nomem:
+    free(cmax);
+    free(keep);
+    lti_pack_free(pk);
+    return NULL;
 }
 
 /* X (ns x nc, column-major) = P Q for the chunk Q (modes x nc, leading dimension ldq) */
@@ -254,7 +380,7 @@ GQ_HOT static void lti_product(const struct lti_pack *pk, int nc, const double *
 {
     const int n = pk->n, ns = pk->ns;
     for (int g = 0; g < pk->ngran; g++) {
-        const int nm = pk->nm[g], r0 = g * LTI_G, nr = ns - r0 < LTI_G ? ns - r0 : LTI_G;
+        const int nm = pk->nm[g], r0 = pk->r0[g], nr = pk->nr[g];
         const int *restrict md = pk->mode + (size_t)g * n;
         const lti_v8 *restrict P = (const lti_v8 *)__builtin_assume_aligned(pk->val + (size_t)g * n * LTI_G, 64);
         int k = 0;
@@ -306,6 +432,7 @@ void gq_lti_free(gq_lti *s)
     free(s->Qdb);
     free(s->phisel);
     lti_pack_free(s->pack);
+    lti_pack_free(s->gpack);
     free(s);
 }
 
@@ -374,7 +501,7 @@ gq_lti *gq_lti_alloc(int n, const double *M, const double *K, const gq_damping *
         }
         s->gamma[k] = g;
     }
-    if (!(s->pack = lti_pack_build(n, n, s->phi, s->phi))) {
+    if (!(s->pack = lti_pack_build(n, n, s->phi, s->phi, 0)) || !(s->gpack = lti_pack_build(n, n, s->phi, s->phi, 1))) {
         gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "gq_lti_alloc: out of memory");
         gq_lti_free(s);
         return NULL;
@@ -461,24 +588,43 @@ int gq_lti_select(gq_lti *s, int nsel, const int *idx, gq_error *err)
         }
     } else
         nsel = n;
-    struct lti_pack *pk = lti_pack_build(n, nsel, ps ? ps : s->phi, s->phi);
-    if (!pk) {
+    struct lti_pack *pk = lti_pack_build(n, nsel, ps ? ps : s->phi, s->phi, 0);
+    struct lti_pack *gp = pk ? lti_pack_build(n, nsel, ps ? ps : s->phi, s->phi, 1) : NULL;
+    if (!pk || !gp) {
         free(ps);
+        lti_pack_free(pk);
         return gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "gq_lti_select: out of memory");
     }
     free(s->phisel);
     lti_pack_free(s->pack);
+    lti_pack_free(s->gpack);
     s->phisel = ps;
     s->pack = pk;
+    s->gpack = gp;
     s->nsel = nsel;
     return GQ_OK;
 }
 
 /* One step of every mode group: (q, q') from (x, v) and the load terms g
 ** (4 Hermite or 2 linear), in the order of the recursion's formula. */
+static int lti_run(gq_lti *s, const struct lti_pack *pk, int nsteps, const double *a, const double *da, double *X,
+                   double *V, gq_error *err);
+
+int gq_lti_run(gq_lti *s, int nsteps, const double *a, const double *da, double *X, double *V, gq_error *err)
+{
+    return lti_run(s, s ? s->pack : NULL, nsteps, a, da, X, V, err);
+}
+
+int gq_lti_run_grouped(gq_lti *s, int nsteps, const double *a, const double *da, double *X, double *V, gq_error *err)
+{
+    return lti_run(s, s ? s->gpack : NULL, nsteps, a, da, X, V, err);
+}
+
+const int *gq_lti_grouped_rows(const gq_lti *s) { return s->gpack->row; }
+
 GQ_HOT
-int gq_lti_run(gq_lti *s, int nsteps, const double *a, const double *da, double *X,
-               double *V, gq_error *err)
+static int lti_run(gq_lti *s, const struct lti_pack *pk, int nsteps, const double *a, const double *da, double *X,
+                   double *V, gq_error *err)
 {
     if (!s || nsteps < 0 || !a || !X)
         return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "gq_lti_run: bad arguments");
@@ -515,8 +661,8 @@ int gq_lti_run(gq_lti *s, int nsteps, const double *a, const double *da, double 
         memcpy(s->q, s->Qb + (size_t)(nc - 1) * np, (size_t)np * sizeof(double));
         memcpy(s->qd, s->Qdb + (size_t)(nc - 1) * np, (size_t)np * sizeof(double));
         const int ns = s->nsel;
-        lti_product(s->pack, nc, s->Qb, np, X + (size_t)k0 * ns);
-        if (V) lti_product(s->pack, nc, s->Qdb, np, V + (size_t)k0 * ns);
+        lti_product(pk, nc, s->Qb, np, X + (size_t)k0 * ns);
+        if (V) lti_product(pk, nc, s->Qdb, np, V + (size_t)k0 * ns);
     }
     return GQ_OK;
 }

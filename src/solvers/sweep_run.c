@@ -485,8 +485,8 @@ static double grid_t(const gq_sweep_block *b, int k)
 /* LTI over steps k0 .. k0 + nc of block b (step planned): samples into X, V;
 ** a and da (nc + 1 each) receive the load at the grid times, evaluated
 ** several at once (gq_sweep_accel_seg_batch). */
-static int lti_chunk(const gq_sweep_profile *p, const gq_sweep_block *b, int k0, int nc, gq_lti *s,
-                     double *a, double *da, double *X, double *V, gq_error *err)
+static int lti_chunk_rows(const gq_sweep_profile *p, const gq_sweep_block *b, int k0, int nc, gq_lti *s,
+                          double *a, double *da, double *X, double *V, int grouped, gq_error *err)
 {
     double t[64];
     for (int k1 = 0; k1 <= nc; k1 += 64) {
@@ -494,7 +494,31 @@ static int lti_chunk(const gq_sweep_profile *p, const gq_sweep_block *b, int k0,
         for (int k = 0; k < m; k++) t[k] = grid_t(b, k0 + k1 + k);
         gq_sweep_accel_seg_batch(p, b->seg, m, t, a + k1, da + k1);
     }
-    return gq_lti_run(s, nc, a, da, X, V, err);
+    return grouped ? gq_lti_run_grouped(s, nc, a, da, X, V, err) : gq_lti_run(s, nc, a, da, X, V, err);
+}
+
+static int lti_chunk(const gq_sweep_profile *p, const gq_sweep_block *b, int k0, int nc, gq_lti *s,
+                     double *a, double *da, double *X, double *V, gq_error *err)
+{
+    return lti_chunk_rows(p, b, k0, nc, s, a, da, X, V, 0, err);
+}
+
+/* o's per-coordinate arrays into the order rows (entry r: coordinate rows[r]),
+** or back (inverse); tmp holds n x nbins doubles. */
+static void out_permute(gq_sweep_out *o, const int *rows, int inverse, double *tmp)
+{
+    const size_t n = (size_t)o->n;
+    double *a1[4] = { o->peak_m, o->peak_t_s, o->xl, o->vl }, *an[2] = { o->bin_min, o->bin_max };
+    for (int w = 0; w < 6; w++) {
+        double *a = w < 4 ? a1[w] : an[w - 4];
+        size_t nb = w < 4 ? 1 : (size_t)o->nbins;
+        memcpy(tmp, a, n * nb * sizeof *tmp);
+        for (size_t b = 0; b < nb; b++)
+            for (size_t r = 0; r < n; r++) {
+                if (inverse) a[b * n + (size_t)rows[r]] = tmp[b * n + r];
+                else a[b * n + r] = tmp[b * n + (size_t)rows[r]];
+            }
+    }
 }
 
 int gq_sweep_run_lti(const gq_sweep_profile *p, const gq_sweep_grid *g, gq_lti *s,
@@ -505,34 +529,46 @@ int gq_sweep_run_lti(const gq_sweep_profile *p, const gq_sweep_grid *g, gq_lti *
         return gq_error_set(err, GQ_EINTERNAL, NULL, 0, NULL, "sweep: output size mismatch");
     double *a = malloc((SW_CHUNK + 1) * sizeof *a), *da = malloc((SW_CHUNK + 1) * sizeof *da);
     double *X = malloc((size_t)n * SW_CHUNK * sizeof *X), *V = malloc((size_t)n * SW_CHUNK * sizeof *V);
-    if (!a || !da || !X || !V) {
+    double *tmp = malloc((size_t)n * (size_t)o->nbins * sizeof *tmp);
+    /* the product's rows grouped by their modes (gq_lti_run_grouped): the
+    ** reduction runs in that order, o is permuted into it and back */
+    const int *rows = gq_lti_grouped_rows(s);
+    int permuted = 0;
+    if (!a || !da || !X || !V || !tmp) {
         rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "sweep: out of memory");
         goto done;
     }
     if ((rc = gq_lti_reset(s, NULL, NULL, err))) goto done;
+    out_permute(o, rows, 0, tmp);
+    permuted = 1;
     for (int ib = 0; ib < g->nblocks; ib++) {
         const gq_sweep_block *b = &g->b[ib];
-        if (o->blk_x && ib > 0) { /* the state at this block's start: the last sample */
-            memcpy(o->blk_x + (size_t)ib * n, o->xl, (size_t)n * sizeof(double));
-            memcpy(o->blk_v + (size_t)ib * n, o->vl, (size_t)n * sizeof(double));
-        }
+        if (o->blk_x && ib > 0) /* the state at this block's start: the last sample */
+            for (int r = 0; r < n; r++) {
+                o->blk_x[(size_t)ib * n + rows[r]] = o->xl[r];
+                o->blk_v[(size_t)ib * n + rows[r]] = o->vl[r];
+            }
         if ((rc = gq_lti_set_step(s, b->h_s, err))) goto done;
         for (int k0 = 0; k0 < b->nsteps; k0 += SW_CHUNK) {
             int nc = b->nsteps - k0 < SW_CHUNK ? b->nsteps - k0 : SW_CHUNK;
             for (int k1 = 0; k1 < nc; k1 += SW_SUB) {
                 int k2 = nc - k1 < SW_SUB ? nc : k1 + SW_SUB;
-                if ((rc = lti_chunk(p, b, k0 + k1, k2 - k1, s, a, da, X, V, err))) goto done;
+                if ((rc = lti_chunk_rows(p, b, k0 + k1, k2 - k1, s, a, da, X, V, 1, err))) goto done;
                 reduce_part(o, X, V, k1, k2, nc, grid_t(b, k0), b->h_s, grid_t(b, k0 + nc));
             }
             o->nsteps += nc;
         }
     }
+    out_permute(o, rows, 1, tmp);
+    permuted = 0;
     finish(p, o);
 done:
+    if (permuted) out_permute(o, rows, 1, tmp);
     free(a);
     free(da);
     free(X);
     free(V);
+    free(tmp);
     return rc;
 }
 

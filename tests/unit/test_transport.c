@@ -239,6 +239,24 @@ START_TEST(test_lti_product_dense)
                           i, X[i + N * k], xr, V[i + N * k], vr);
         }
     ck_assert_double_gt(fabs(X[3 + N * (NS - 1)]), 0.0);
+    /* grouped by modes (two patterns: 7 + 6 rows, 13 mode columns against 26
+    ** for consecutive granules): a permutation, and the same bits per row */
+    static double Xg[N * NS], Vg[N * NS];
+    ck_assert_int_eq(gq_lti_reset(s, x0, v0, &err), GQ_OK);
+    ck_assert_int_eq(gq_lti_run_grouped(s, NS, a, da, Xg, Vg, &err), GQ_OK);
+    const int *rows = gq_lti_grouped_rows(s);
+    int seen[N] = { 0 }, moved = 0;
+    for (int r = 0; r < N; r++) {
+        ck_assert(rows[r] >= 0 && rows[r] < N && !seen[rows[r]]);
+        seen[rows[r]] = 1;
+        moved |= rows[r] != r;
+    }
+    ck_assert(moved);
+    for (int k = 0; k < NS; k++)
+        for (int r = 0; r < N; r++) {
+            ck_assert_double_eq(Xg[r + N * k], X[rows[r] + N * k]);
+            ck_assert_double_eq(Vg[r + N * k], V[rows[r] + N * k]);
+        }
     int idx[9] = { 12, 0, 5, 7, 1, 2, 3, 4, 6 };
     ck_assert_int_eq(gq_lti_select(s, 9, idx, &err), GQ_OK);
     ck_assert_int_eq(gq_lti_reset(s, x0, v0, &err), GQ_OK);
@@ -623,6 +641,85 @@ static void plain_note(int n, int nbins, double t_end, double *mn, double *mx, d
     if (x > mx[i + b * n]) mx[i + b * n] = x;
     if (fabs(x) > pk[i]) { pk[i] = fabs(x); pt[i] = t; }
 }
+
+/* The sweep on two uncoupled chains whose coordinates alternate (the LTI
+** product groups each chain's rows, gq_lti_run_grouped): peaks, their times,
+** bins and block states of every coordinate are the bits of a run that
+** outputs one chain alone (gq_lti_select: one mode pattern, no regrouping). */
+START_TEST(test_sweep_lti_grouped_rows)
+{
+    enum { N = 13, NB = 30 };
+    double M[N * N] = { 0 }, K[N * N] = { 0 }, r[N];
+    for (int i = 0; i < N; i++) {
+        M[i + N * i] = 1.0 + 0.1 * i;
+        r[i] = 1.0;
+        double k = 4e5 * (1.0 + 0.3 * i);
+        if (i < 2) K[i + N * i] += k;
+        if (i + 2 < N) {
+            K[i + N * i] += k;
+            K[(i + 2) + N * (i + 2)] += k;
+            K[i + N * (i + 2)] -= k;
+            K[(i + 2) + N * i] -= k;
+        }
+    }
+    gq_sweep_profile p;
+    short_profile(&p, GQ_SWEEP_ACCEL, GQ_G0, 10.0, 200.0);
+    gq_error err;
+    ck_assert_int_eq(gq_sweep_profile_init(&p, &err), GQ_OK);
+    gq_damping d = modal_damping(0.02);
+    gq_sweep_grid *g = NULL;
+    ck_assert_int_eq(gq_sweep_grid_build(&p, 16.0, &g, &err), GQ_OK);
+    gq_lti *s = gq_lti_alloc(N, M, K, &d, r, &err);
+    ck_assert_ptr_nonnull(s);
+    const int *rows = gq_lti_grouped_rows(s);
+    int moved = 0;
+    for (int q = 0; q < N; q++) moved |= rows[q] != q;
+    ck_assert(moved); /* the product runs in another order than the coordinates' */
+    gq_sweep_out *o = gq_sweep_out_alloc(N, NB, p.t_end_s, &err), *oc = gq_sweep_out_alloc(7, NB, p.t_end_s, &err);
+    ck_assert_int_eq(gq_sweep_out_keep_blocks(o, g->nblocks, &err), GQ_OK);
+    ck_assert_int_eq(gq_sweep_run_lti(&p, g, s, o, &err), GQ_OK);
+    int idx[7] = { 0, 2, 4, 6, 8, 10, 12 }; /* chain 0 */
+    ck_assert_int_eq(gq_lti_select(s, 7, idx, &err), GQ_OK);
+    ck_assert_int_eq(gq_sweep_run_lti(&p, g, s, oc, &err), GQ_OK);
+    for (int j = 0; j < 7; j++) {
+        int q = idx[j];
+        ck_assert_double_gt(o->peak_m[q], 0.0);
+        ck_assert_double_eq(o->peak_m[q], oc->peak_m[j]);
+        ck_assert_double_eq(o->peak_t_s[q], oc->peak_t_s[j]);
+        ck_assert_double_eq(o->xl[q], oc->xl[j]);
+        ck_assert_double_eq(o->vl[q], oc->vl[j]);
+        for (int b = 0; b < NB; b++) {
+            ck_assert_double_eq(o->bin_min[q + b * N], oc->bin_min[j + b * 7]);
+            ck_assert_double_eq(o->bin_max[q + b * N], oc->bin_max[j + b * 7]);
+        }
+    }
+    /* block states in coordinate order: the last sample of gq_lti_run (every
+    ** row, consecutive granules) before each block, the load as the sweep's */
+    ck_assert_int_eq(gq_lti_select(s, 0, NULL, &err), GQ_OK);
+    ck_assert_int_eq(gq_lti_reset(s, NULL, NULL, &err), GQ_OK);
+    ck_assert_int_gt(g->nblocks, 2);
+    for (int ib = 0; ib + 1 < g->nblocks; ib++) {
+        const gq_sweep_block *b = &g->b[ib];
+        int ns = b->nsteps;
+        double *a = malloc((size_t)(ns + 1) * sizeof *a), *da = malloc((size_t)(ns + 1) * sizeof *da),
+               *t = malloc((size_t)(ns + 1) * sizeof *t);
+        double *X = malloc((size_t)N * ns * sizeof *X), *V = malloc((size_t)N * ns * sizeof *V);
+        for (int k = 0; k <= ns; k++) t[k] = k == ns ? b->t1_s : b->t0_s + k * b->h_s;
+        for (int k = 0; k <= ns; k += 64) gq_sweep_accel_seg_batch(&p, b->seg, ns + 1 - k < 64 ? ns + 1 - k : 64, t + k, a + k, da + k);
+        ck_assert_int_eq(gq_lti_set_step(s, b->h_s, &err), GQ_OK);
+        ck_assert_int_eq(gq_lti_run(s, ns, a, da, X, V, &err), GQ_OK);
+        for (int q = 0; q < N; q++) {
+            ck_assert_double_eq(o->blk_x[(size_t)(ib + 1) * N + q], X[(size_t)(ns - 1) * N + q]);
+            ck_assert_double_eq(o->blk_v[(size_t)(ib + 1) * N + q], V[(size_t)(ns - 1) * N + q]);
+        }
+        free(a); free(da); free(t); free(X); free(V);
+    }
+    gq_sweep_out_free(o);
+    gq_sweep_out_free(oc);
+    gq_lti_free(s);
+    gq_sweep_grid_free(g);
+}
+END_TEST
 
 START_TEST(test_sweep_reduction_plain)
 {
@@ -1278,6 +1375,7 @@ Suite *suite_transport(void)
     tcase_add_test(tc, test_sweep_lti_vs_arkode);
     tcase_add_test(tc, test_sweep_windows);
     tcase_add_test(tc, test_sweep_reduction_plain);
+    tcase_add_test(tc, test_sweep_lti_grouped_rows);
     suite_add_tcase(s, tc);
     tc = tcase_create("model");
     tcase_set_timeout(tc, 60);
