@@ -268,6 +268,14 @@ static int write_data_job(void *user)
     return d->rc;
 }
 
+/* results.json's formatted analyses, freed beside the report (hundreds of
+** thousands of jansson values: a serial ~10 ms otherwise). */
+static void *free_json_main(void *pre)
+{
+    gq_io_results_json_pre_free(pre);
+    return NULL;
+}
+
 int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_error *err)
 {
     memset(sum, 0, sizeof *sum);
@@ -288,6 +296,8 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     memset(&figs, 0, sizeof figs);
     gq_figcache *fcache = NULL;
     gq_json_pre *jpre = NULL;            /* results.json's analyses, formatted in the render stage */
+    pthread_t jfree;                     /* frees them once results.json is written */
+    int jfree_started = 0;
     gq_report_pre *rpre = NULL;          /* the report's PDF document with its fonts, likewise */
     gq_manifest_memo *memo = NULL;       /* the files' digests: hashed once for the package digest and the manifest */
     gq_diff *diff = NULL;
@@ -538,6 +548,10 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     info->total_time_s = gq_wall_s() - t_all;
     snprintf(path, sizeof path, "%s/results.json", staging);
     if ((rc = gq_io_write_results_json_pre(path, c, res, k, rr, info, jpre, err))) goto done;
+    if (jpre && pthread_create(&jfree, NULL, free_json_main, jpre) == 0) {
+        jfree_started = 1;
+        jpre = NULL;
+    }
     snprintf(path, sizeof path, "%s/junit.xml", staging);
     if ((rc = gq_io_write_junit_req(path, c, k, rr, err))) goto done;
     if (!(memo = gq_manifest_memo_alloc())) { rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); goto done; }
@@ -569,6 +583,7 @@ done:
     gq_figures_free_contents(&figs);
     gq_figcache_free(fcache);
     gq_io_results_json_pre_free(jpre);
+    if (jfree_started) pthread_join(jfree, NULL);
     gq_report_pre_free(rpre);
     gq_manifest_memo_free(memo);
     gq_diff_free(diff);
