@@ -76,6 +76,11 @@ typedef struct fc_entry {
 struct gq_figcache {
     int n, cap;
     fc_entry *e;
+    /* the 3-D renderer, kept from the figures drawn ahead for the render
+    ** stage (never used by two threads at once: the render stage starts
+    ** when drawing ahead has ended). An OSMesa context compiles its shaders
+    ** at its first picture (~70 ms), so one context for the run saves that. */
+    gq_ms3d *ms;
 };
 
 typedef struct figctx {
@@ -1290,14 +1295,28 @@ static int fig_modeshapes(figctx *x)
     return 0;
 }
 
+#define MODE_H 420
+#define MODE_SS 2
+
+/* The renderer of fc when it has one of the mode shapes' size, else a new
+** one (*own set: the caller frees it). */
+static gq_ms3d *mode_renderer(const gq_figcache *fc, int w, int *own, gq_error *err)
+{
+    int ww, hh;
+    *own = 0;
+    if (fc && fc->ms && gq_ms3d_pixels(fc->ms, &ww, &hh, NULL) && ww == w && hh == MODE_H) return fc->ms;
+    *own = 1;
+    return gq_ms3d_alloc(w, MODE_H, MODE_SS, err);
+}
+
 /* Draw the planned mode shapes in order with one OSMesa context (one
-** thread). rc of the first failure, err filled. */
-static int draw_modes(const figctx *x, gq_error *err)
+** thread; fc's when it has one). rc of the first failure, err filled. */
+static int draw_modes(const figctx *x, const gq_figcache *fc, gq_error *err)
 {
     if (x->nmj == 0) return GQ_OK;
     const gq_value *v = gq_results_get(x->r, "modal.shapes_unit");
-    int ndof = v->nrow, nm = v->ncol;
-    gq_ms3d *r = gq_ms3d_alloc(x->mode_w, 420, 2, err);
+    int ndof = v->nrow, nm = v->ncol, own = 0;
+    gq_ms3d *r = mode_renderer(fc, x->mode_w, &own, err);
     if (!r) return err && err->code ? err->code : GQ_EIO;
     double *shape = malloc((size_t)ndof * sizeof *shape);
     int rc = shape ? 0 : gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory");
@@ -1309,7 +1328,7 @@ static int draw_modes(const figctx *x, gq_error *err)
         if (!rc) rc = gq_ms3d_write_png(r, x->out->f[mj->fig].png_path, err);
     }
     free(shape);
-    gq_ms3d_free(r);
+    if (own) gq_ms3d_free(r);
     return rc;
 }
 
@@ -1822,6 +1841,7 @@ gq_figcache *gq_figcache_alloc(void)
 void gq_figcache_free(gq_figcache *fc)
 {
     if (!fc) return;
+    gq_ms3d_free(fc->ms);
     free(fc->e);
     free(fc);
 }
@@ -1903,14 +1923,19 @@ int gq_render_figures_ahead(const char *fig_dir, const gq_case *c, const gq_mode
     if (!rc && x.nmj > 0) {
         const gq_value *v = gq_results_get(r, "modal.shapes_unit");
         gq_ms3d *ms = NULL;
+        int own = 0;
         double *shape = NULL;
         for (int j = 0; !rc && j < x.nmj && !(stop && stop(stop_user)); j++) {
             const mode_job *mj = &x.mj[j];
             const gq_figure *g = &list.f[mj->fig];
             mode_digest(&x, mj, dig);
             if (fc_match(fc, g, dig)) continue;   /* drawn ahead before, from the same data */
-            if (!ms) { /* the context once, when there is a first shape to draw */
-                ms = gq_ms3d_alloc(x.mode_w, 420, 2, err);
+            if (!ms) { /* the context once (kept in fc for the render stage), when there is a first shape to draw */
+                ms = mode_renderer(fc, x.mode_w, &own, err);
+                if (ms && own && !fc->ms) {
+                    fc->ms = ms;
+                    own = 0;
+                }
                 shape = malloc((size_t)v->nrow * sizeof *shape);
                 if (!ms || !shape) {
                     rc = ms ? gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory") : (err && err->code ? err->code : GQ_EIO);
@@ -1925,7 +1950,7 @@ int gq_render_figures_ahead(const char *fig_dir, const gq_case *c, const gq_mode
             if (!rc) fc_valid(e, dig);
         }
         free(shape);
-        gq_ms3d_free(ms);
+        if (own) gq_ms3d_free(ms);
     }
     for (int j = 0; !rc && j < x.npj && !(stop && stop(stop_user)); j++) {
         const gq_figure *g = &list.f[x.pj[j].fig];
@@ -2059,7 +2084,7 @@ int gq_render_figures_side(const char *fig_dir, const gq_case *c, const gq_model
             }
             if (omp_get_thread_num() == 0 && nmodes_draw > 0) {
                 double t0 = gq_wall_s();
-                mrc = draw_modes(&x, &em);
+                mrc = draw_modes(&x, fc, &em);
                 tm = gq_wall_s() - t0;
             }
             for (;;) {

@@ -709,6 +709,8 @@ int gq_ms3d_render(gq_ms3d *r, const gq_case *c, const char *const *coord, int n
         return gq_error_set(err, GQ_EIO, NULL, 0, NULL, "OpenGL error 0x%04x while drawing", (unsigned)ge);
     gl.glPixelStorei(GL_PACK_ALIGNMENT, 1);
     gl.glReadPixels(0, 0, r->RW, r->RH, GL_RGBA, GL_UNSIGNED_BYTE, r->rb);
+    /* released from this thread: the renderer may draw its next picture on another */
+    gl.OSMesaMakeCurrent(NULL, NULL, 0, 0, 0);
 
     /* box filter ss x ss, flip to top-down, into the cairo image */
     cairo_surface_flush(r->img);
