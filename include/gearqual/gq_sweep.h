@@ -122,6 +122,10 @@ int gq_sweep_out_keep_blocks(gq_sweep_out *o, int nblocks, gq_error *err);
 int gq_sweep_run_lti(const gq_sweep_profile *p, const gq_sweep_grid *g, gq_lti *s,
                      gq_sweep_out *o, gq_error *err);
 
+/* Testing hook: nonzero makes the reduction of samples take its generic
+** loops even where the CPU has AVX-512 (both give the same bits). */
+extern int gq_sweep_generic_reduce;
+
 /* The physical system for ARKODE:
 **   at rest:  M x'' + C x' + K x = -M r a(t)
 **   running:  M x'' + (C + G) x' + (Kb + Kw + Kg(t)) x = -M r(t) a(t), with the

@@ -19,6 +19,8 @@
 #include "gq_ode.h"
 #include "gq_sweep.h"
 
+int gq_sweep_generic_reduce = 0; /* see gq_sweep.h */
+
 #define SW_CHUNK 2048 /* samples per reduction chunk: sample k's time is t0 + (k + 1) h from its start */
 /* LTI steps per recursion, product and reduction pass inside a chunk: X and V
 ** (n x SW_SUB each) stay in the core's L2 between the product and the
@@ -392,6 +394,92 @@ static int hermite_extremum(double x0, double v0, double x1, double v1, double h
     return 1;
 }
 
+/* reduce_part on AVX-512, 8 coordinates a vector (GCC's x86-64-v4 clones
+** prefer 4): the same operations lane by lane (ordered comparisons, exact
+** selects, no fused multiply-add), so the same bits; the coordinates past
+** the last multiple of 8 as in the generic version. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512dq")
+static void reduce_part_512(gq_sweep_out *o, const double *X, const double *V, int k1, int k2, int ns, double t0,
+                            double h, double t_last)
+{
+    const int n = o->n, n8 = n / 8 * 8;
+    double *restrict xl = o->xl, *restrict vl = o->vl, *restrict pk = o->peak_m, *restrict pt = o->peak_t_s;
+    const __m512d one12 = _mm512_set1_pd(1.0 + 1e-12), zero = _mm512_setzero_pd(), sign = _mm512_set1_pd(-0.0);
+    for (int k = k1; k < k2; k++) {
+        double t = k == ns - 1 ? t_last : t0 + (k + 1) * h, hh = t - o->tl;
+        const double *restrict x = X + (size_t)(k - k1) * n, *restrict v = V + (size_t)(k - k1) * n;
+        int b = bin_of(o, t);
+        double *restrict mn = o->bin_min + (size_t)b * n, *restrict mx = o->bin_max + (size_t)b * n;
+        const double c427 = 4.0 / 27.0 * hh * (1.0 + 1e-12);
+        const __m512d C427 = _mm512_set1_pd(c427), T = _mm512_set1_pd(t);
+        for (int i0 = 0; i0 < n8; i0 += 8) {
+            const __m512d X1 = _mm512_loadu_pd(x + i0), V1 = _mm512_loadu_pd(v + i0), XL = _mm512_loadu_pd(xl + i0),
+                          VL = _mm512_loadu_pd(vl + i0);
+            __m512d MN = _mm512_loadu_pd(mn + i0), MX = _mm512_loadu_pd(mx + i0);
+            const __m512d a0 = _mm512_abs_pd(XL), a1 = _mm512_abs_pd(X1);
+            const __m512d ax = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(a0, a1, _CMP_GT_OQ), a1, a0);
+            const __m512d ub = _mm512_add_pd(_mm512_mul_pd(ax, one12),
+                                             _mm512_mul_pd(C427, _mm512_add_pd(_mm512_abs_pd(VL), _mm512_abs_pd(V1))));
+            const __mmask8 cm = _mm512_cmp_pd_mask(_mm512_mul_pd(VL, V1), zero, _CMP_LT_OQ) &
+                                (_mm512_cmp_pd_mask(ub, MX, _CMP_GT_OQ) |
+                                 _mm512_cmp_pd_mask(_mm512_xor_pd(ub, sign), MN, _CMP_LT_OQ));
+            if (cm) { /* pass 2 for these: the candidates' extrema, in memory */
+                for (unsigned c = cm; c; c &= c - 1) {
+                    const int i = i0 + __builtin_ctz(c);
+                    double sx, xe;
+                    if (hermite_extremum(xl[i], vl[i], x[i], v[i], hh, &sx, &xe)) note(o, i, o->tl + sx * hh, xe);
+                }
+                MN = _mm512_loadu_pd(mn + i0);
+                MX = _mm512_loadu_pd(mx + i0);
+            }
+            const __m512d PK = _mm512_loadu_pd(pk + i0), PT = _mm512_loadu_pd(pt + i0);
+            const __mmask8 up = _mm512_cmp_pd_mask(a1, PK, _CMP_GT_OQ);
+            _mm512_storeu_pd(mn + i0, _mm512_mask_blend_pd(_mm512_cmp_pd_mask(X1, MN, _CMP_LT_OQ), MN, X1));
+            _mm512_storeu_pd(mx + i0, _mm512_mask_blend_pd(_mm512_cmp_pd_mask(X1, MX, _CMP_GT_OQ), MX, X1));
+            _mm512_storeu_pd(pt + i0, _mm512_mask_blend_pd(up, PT, T));
+            _mm512_storeu_pd(pk + i0, _mm512_mask_blend_pd(up, PK, a1));
+            _mm512_storeu_pd(xl + i0, X1);
+            _mm512_storeu_pd(vl + i0, V1);
+        }
+        for (int i = n8; i < n; i++) { /* the rest one by one, the same operations */
+            double a0 = fabs(xl[i]), a1 = fabs(x[i]), ax = a0 > a1 ? a0 : a1;
+            double ub = ax * (1.0 + 1e-12) + c427 * (fabs(vl[i]) + fabs(v[i]));
+            double sx, xe;
+            if ((vl[i] * v[i] < 0.0) && ((ub > mx[i]) || (-ub < mn[i])) &&
+                hermite_extremum(xl[i], vl[i], x[i], v[i], hh, &sx, &xe))
+                note(o, i, o->tl + sx * hh, xe);
+            double x1 = x[i], p = pk[i];
+            mn[i] = x1 < mn[i] ? x1 : mn[i];
+            mx[i] = x1 > mx[i] ? x1 : mx[i];
+            pt[i] = a1 > p ? t : pt[i];
+            pk[i] = a1 > p ? a1 : p;
+            xl[i] = x1;
+            vl[i] = v[i];
+        }
+        o->tl = t;
+    }
+}
+#pragma GCC pop_options
+static int reduce_has_512(void)
+{
+    static int w = -1;
+    if (w < 0) {
+        __builtin_cpu_init();
+        w = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
+    }
+    return w;
+}
+#else
+static int reduce_has_512(void) { return 0; }
+static void reduce_part_512(gq_sweep_out *o, const double *X, const double *V, int k1, int k2, int ns, double t0,
+                            double h, double t_last)
+{
+    (void)o, (void)X, (void)V, (void)k1, (void)k2, (void)ns, (void)t0, (void)h, (void)t_last;
+}
+#endif
+
 /* Reduce samples k1 .. k2-1 of a chunk of ns samples at times t0 + (k+1) h
 ** (the last one, k = ns - 1, at t_last); X, V (n x (k2 - k1)) hold them.
 **
@@ -418,6 +506,11 @@ static void reduce_part(gq_sweep_out *o, const double *X, const double *V, int k
             note(o, i, 0.0, 0.0);
         }
         o->have_last = 1;
+    }
+    if (!gq_sweep_generic_reduce && reduce_has_512()) {
+        reduce_part_512(o, X, V, k1, k2, ns, t0, h, t_last);
+        o->nsamples += k2 - k1;
+        return;
     }
     double *restrict xl = o->xl, *restrict vl = o->vl, *restrict pk = o->peak_m,
            *restrict pt = o->peak_t_s;

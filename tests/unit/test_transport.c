@@ -645,7 +645,9 @@ static void plain_note(int n, int nbins, double t_end, double *mn, double *mx, d
 /* The sweep on two uncoupled chains whose coordinates alternate (the LTI
 ** product groups each chain's rows, gq_lti_run_grouped): peaks, their times,
 ** bins and block states of every coordinate are the bits of a run that
-** outputs one chain alone (gq_lti_select: one mode pattern, no regrouping). */
+** outputs one chain alone (gq_lti_select: one mode pattern, no regrouping),
+** and of the reduction's generic loops (13 coordinates: one vector of 8 and
+** 5 one by one in the AVX-512 form). */
 START_TEST(test_sweep_lti_grouped_rows)
 {
     enum { N = 13, NB = 30 };
@@ -678,6 +680,20 @@ START_TEST(test_sweep_lti_grouped_rows)
     gq_sweep_out *o = gq_sweep_out_alloc(N, NB, p.t_end_s, &err), *oc = gq_sweep_out_alloc(7, NB, p.t_end_s, &err);
     ck_assert_int_eq(gq_sweep_out_keep_blocks(o, g->nblocks, &err), GQ_OK);
     ck_assert_int_eq(gq_sweep_run_lti(&p, g, s, o, &err), GQ_OK);
+    /* the reduction's AVX-512 form (where the CPU has it) and its generic loops: the same bits */
+    gq_sweep_out *og = gq_sweep_out_alloc(N, NB, p.t_end_s, &err);
+    gq_sweep_generic_reduce = 1;
+    ck_assert_int_eq(gq_sweep_run_lti(&p, g, s, og, &err), GQ_OK);
+    gq_sweep_generic_reduce = 0;
+    for (int q = 0; q < N; q++) {
+        ck_assert_double_eq(o->peak_m[q], og->peak_m[q]);
+        ck_assert_double_eq(o->peak_t_s[q], og->peak_t_s[q]);
+        for (int b = 0; b < NB; b++) {
+            ck_assert_double_eq(o->bin_min[q + b * N], og->bin_min[q + b * N]);
+            ck_assert_double_eq(o->bin_max[q + b * N], og->bin_max[q + b * N]);
+        }
+    }
+    gq_sweep_out_free(og);
     int idx[7] = { 0, 2, 4, 6, 8, 10, 12 }; /* chain 0 */
     ck_assert_int_eq(gq_lti_select(s, 7, idx, &err), GQ_OK);
     ck_assert_int_eq(gq_sweep_run_lti(&p, g, s, oc, &err), GQ_OK);
