@@ -141,6 +141,7 @@ int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedi
             if ((rc = gq_sweep_run_arkode(&p, g, &sys, oa, &err))) goto fail;
             wall = gq_wall_s() - t0;
             cpu = cpu_s() - c0;
+            const double ark_full_us = 1e6 * cpu / (double)(oa->nsteps > 0 ? oa->nsteps : 1);
             /* SciPy RK45 on the same matrices and tolerances: 340 s for the
             ** whole sweep on the reference 2-core machine (measured against
             ** ARKODE's 13-15 s there). That is another machine: for a
@@ -217,6 +218,34 @@ int gq_bench_transport_case(FILE *out, const char *model_ini, const char *casedi
                                      ? gq_results_get(wr, "sweep.crosscheck_windows")->nrow
                                      : 0),
                         gq_results_scalar(wr, "sweep.arkode_vs_lti_max_rel_dev", NAN));
+            }
+            /* the windows' ARKODE alone (with their LTI restarts and both reductions) on the
+            ** analysis' own windows, per ARKODE step beside the full sweep's */
+            const gq_value *wv = wr ? gq_results_get(wr, "sweep.crosscheck_windows") : NULL;
+            if (wv && wv->nrow > 0 && wv->ncol >= 2) {
+                int nw = wv->nrow;
+                double *tw0 = malloc((size_t)nw * sizeof *tw0), *tw1 = malloc((size_t)nw * sizeof *tw1);
+                gq_sweep_out *olw = gq_sweep_out_alloc(n, st.bins, p.t_end_s, &err);
+                gq_sweep_out *oaw = gq_sweep_out_alloc(n, st.bins, p.t_end_s, &err);
+                if (tw0 && tw1 && olw && oaw) {
+                    for (int w = 0; w < nw; w++) {
+                        tw0[w] = wv->data[(size_t)w * wv->ncol];
+                        tw1[w] = wv->data[(size_t)w * wv->ncol + 1];
+                    }
+                    t0 = gq_wall_s();
+                    c0 = cpu_s();
+                    if (gq_sweep_run_windows(&p, g, lti, ol, &sys, nw, tw0, tw1, olw, oaw, &err) == GQ_OK) {
+                        double ww = gq_wall_s() - t0, wc = cpu_s() - c0;
+                        fprintf(out, "  sweep arkode windows alone: wall %.4f s (cpu %.4f s), %ld ARKODE steps, %.2f us/step by "
+                                     "cpu (the LTI restarts and both reductions included; full sweep above: %.2f us/step); "
+                                     "the rest of the analysis is LTI runs (case grid, eq. 22 beside it, step halving)\n",
+                                ww, wc, oaw->nsteps, 1e6 * wc / (double)(oaw->nsteps > 0 ? oaw->nsteps : 1), ark_full_us);
+                    }
+                }
+                free(tw0);
+                free(tw1);
+                gq_sweep_out_free(olw);
+                gq_sweep_out_free(oaw);
             }
             if (scfg) gq_analysis_sweep.cfg_free(scfg);
             gq_results_free(wr);
