@@ -73,24 +73,55 @@
 #define GQ_HOT
 #endif
 
+/* n zeroed doubles on a 64-byte boundary (a cache line: the blocks' vector
+** loads and stores of BLK_W doubles then never straddle two lines) */
+static double *blk_calloc(size_t n)
+{
+    void *p = NULL;
+    size_t bytes = (n > 0 ? n : 1) * sizeof(double);
+    bytes = (bytes + 63) / 64 * 64;
+    if (posix_memalign(&p, 64, bytes) != 0) return NULL;
+    memset(p, 0, bytes);
+    return p;
+}
+
 /* a block of columns: Y[r * nc + c], rows r < n the displacements, n..2n-1 the rates */
 typedef struct blk {
     const dyn *d;
     int n, nc;
-    int c0;                    /* first forced column (the columns before are homogeneous) */
+    int c0;                    /* first forced column (the columns before are homogeneous; may be < 0 or >= nc in a slice) */
     int ng;
     const ls_group *g;         /* forced groups: the torque 1 column, the others 2 (Re, Im) */
-    int *gcol;                 /* first column of each group */
-    double *s, *sv, *f;        /* nc each */
-    double complex *ph;        /* per group e^{i nu w t} */
-    double rc[2 * 3 * GQ_MAX_STAGES];   /* per turning support cos, sin of 2 rate t */
+    const int *gcol;           /* first column of each group (in a slice: may lie outside [0, nc)) */
+    double *f;                 /* the error forcing of the meshes at column 0 of the block (row e at f + e fnc) */
+    int fnc;                   /* row stride of f (nc; in a slice the whole block's) */
+    struct blk *force;         /* the block whose columns blk_force forms (itself; a slice: the whole block, or
+                               ** NULL when the slice holds no forced column) */
+    const double complex *ph;  /* per group e^{i nu w t} at the stage's t (blk_tv) */
+    const double *rc;          /* per turning support cos, sin of 2 rate t at the stage's t (blk_tv) */
 } blk;
+
+/* What the right-hand side needs of the time t alone, the same for every
+** column: the phasor e^{i nu w t} of every error group and the cos, sin of
+** 2 rate t of every turning support. */
+static void blk_tv(const dyn *d, const ls_group *g, int ng, double t, double complex *ph, double *rc)
+{
+    for (int a = 0; a < ng; a++)
+        if (g[a].src != LS_GROUP_TORQUE) ph[a] = cexp(I * g[a].nu * d->w_in * t);
+    for (int a = 0; a < d->nrot; a++) {
+        const rot_support *r = &d->rot[a];
+        double dk = 0.5 * (r->kx - r->ky), dc = 0.5 * (r->cx - r->cy), rt = r->rate_rad_s;
+        rc[2 * a] = 1;
+        rc[2 * a + 1] = 0;
+        if (dk != 0 || dc != 0) { rc[2 * a] = cos(2.0 * rt * t); rc[2 * a + 1] = sin(2.0 * rt * t); }
+    }
+}
 
 /* The accelerations Acc (n x nc) of y' = A(t) y + f(t) for every column (the
 ** displacement half of y' is the rate half of y: the stepper uses it directly).
-** same_t: t and kv are those of the call before (RK4's two mid-step stages):
-** the error phasors, the turning supports' angles and the error forcing of
-** the meshes (blk_force) are kept. The columns in
+** b->ph, b->rc: the stage's phasors and support angles (blk_tv). same_t: t
+** and kv are those of the call before (RK4's two mid-step stages): the error
+** forcing of the meshes (blk_force) is kept. The columns in
 ** chunks of BLK_W (nc a multiple of it: the blocks are padded with zero
 ** columns), up to BLK_G chunks at a time (blk_rhs_group): every sparse row,
 ** mesh and support is walked once per group, its coefficients applied to each
@@ -143,7 +174,7 @@ static inline __attribute__((always_inline)) void blk_rhs_group(const blk *b, co
         }
         for (int j = 0; j < G; j++) {
             sq[j] = -k * sq[j] - cm * sr[j];
-            if (c0 + (j + 1) * BLK_W > b->c0) sq[j] += vld(fe + (size_t)e * nc + c0 + j * BLK_W);   /* 0 but at the forced columns */
+            if (c0 + (j + 1) * BLK_W > b->c0) sq[j] += vld(fe + (size_t)e * b->fnc + c0 + j * BLK_W);   /* 0 but at the forced columns */
         }
         for (int a = 0; a < ms->nnz; a++) {
             double w = d->minv[ms->idx[a]] * ms->coef[a];
@@ -190,22 +221,13 @@ GQ_HOT __attribute__((noinline)) static void blk_force(blk *b, const double *kv)
     }
 }
 
-GQ_HOT static void blk_rhs(blk *b, double t, int same_t, const double *kv, const double *Y, double *Acc)
+GQ_HOT static void blk_rhs(blk *b, int same_t, const double *kv, const double *Y, double *Acc)
 {
-    const dyn *d = b->d;
     int nc = b->nc;
-    if (!same_t) {
-        for (int g = 0; g < b->ng; g++)
-            if (b->g[g].src != LS_GROUP_TORQUE) b->ph[g] = cexp(I * b->g[g].nu * d->w_in * t);
-        for (int a = 0; a < d->nrot; a++) {
-            const rot_support *r = &d->rot[a];
-            double dk = 0.5 * (r->kx - r->ky), dc = 0.5 * (r->cx - r->cy), rt = r->rate_rad_s;
-            b->rc[2 * a] = 1;
-            b->rc[2 * a + 1] = 0;
-            if (dk != 0 || dc != 0) { b->rc[2 * a] = cos(2.0 * rt * t); b->rc[2 * a + 1] = sin(2.0 * rt * t); }
-        }
+    if (!same_t && b->force) {
+        b->force->ph = b->ph;
+        blk_force(b->force, kv);
     }
-    if (!same_t) blk_force(b, kv);
     /* the chunks in groups of BLK_G, the last group the rest */
     int nch = nc / BLK_W;
     for (int c = 0; c < nch; c += BLK_G) {
@@ -333,6 +355,70 @@ static void mesh_k_table(const dyn *d, long nstep, double h, double *kqt)
     for (long s = 0; s < nstep; s++) mesh_k_step(d, s * h, h, kqt + (size_t)s * 3 * d->nm);
 }
 
+/* One classical RK4 step of the block from t (step h) on [q, v] = [Y, Y + H]:
+** the q-stages are the v of the stage before. kq: the step's moment-matched
+** stiffness (3 per mesh); ph3, rc3: blk_tv at t, t + h/2, t + h (ng and
+** 2 nrot entries apart). wk: 7 H doubles. */
+static inline __attribute__((always_inline)) void blk_step(blk *b, double t, double h, const double *kq, double *kv,
+                                                           double *Y, double *wk, const double complex *ph3,
+                                                           const double *rc3)
+{
+    size_t H = (size_t)b->n * b->nc;
+    int nm = b->d->nm, ng = b->ng, nr2 = 2 * b->d->nrot;
+    double *a1 = wk, *a2 = wk + H, *a3 = wk + 2 * H, *a4 = wk + 3 * H, *yt = wk + 4 * H;
+    double *q = Y, *v = Y + H, *qt = yt, *vt = yt + H, *vs = wk + 6 * H;
+    double h2 = 0.5 * h, h6 = h / 6.0;
+    /* stage 1 at (q, v); vs accumulates v + 2 v2 + 2 v3 + v4 for the q update */
+    for (int e = 0; e < nm; e++) kv[e] = kq[3 * e];
+    b->ph = ph3;
+    b->rc = rc3;
+    blk_rhs(b, 0, kv, Y, a1);
+#pragma omp simd
+    for (size_t a = 0; a < H; a++) {
+        qt[a] = q[a] + h2 * v[a];
+        vt[a] = v[a] + h2 * a1[a];
+        vs[a] = v[a] + 2.0 * vt[a];
+    }
+    for (int e = 0; e < nm; e++) kv[e] = kq[3 * e + 1];
+    b->ph = ph3 + ng;
+    b->rc = rc3 + nr2;
+    blk_rhs(b, 0, kv, yt, a2);
+#pragma omp simd
+    for (size_t a = 0; a < H; a++) {
+        qt[a] = q[a] + h2 * vt[a];
+        vt[a] = v[a] + h2 * a2[a];
+        vs[a] += 2.0 * vt[a];
+    }
+    blk_rhs(b, 1, kv, yt, a3);
+#pragma omp simd
+    for (size_t a = 0; a < H; a++) {
+        qt[a] = q[a] + h * vt[a];
+        vt[a] = v[a] + h * a3[a];
+        vs[a] += vt[a];
+    }
+    for (int e = 0; e < nm; e++) kv[e] = kq[3 * e + 2];
+    b->ph = ph3 + 2 * ng;
+    b->rc = rc3 + 2 * nr2;
+    blk_rhs(b, 0, kv, yt, a4);
+#pragma omp simd
+    for (size_t a = 0; a < H; a++) {
+        q[a] += h6 * vs[a];
+        v[a] += h6 * (a1[a] + 2.0 * (a2[a] + a3[a]) + a4[a]);
+    }
+    (void)t;
+}
+
+/* The time tables of a step from t = s h (blk_tv at t, t + h/2, t + h; the
+** times as blk_step's stages form them). */
+static void blk_tv3(const blk *b, double t, double h, double complex *ph3, double *rc3)
+{
+    int ng = b->ng, nr2 = 2 * b->d->nrot;
+    double h2 = 0.5 * h;
+    blk_tv(b->d, b->g, ng, t, ph3, rc3);
+    blk_tv(b->d, b->g, ng, t + h2, ph3 + ng, rc3 + nr2);
+    blk_tv(b->d, b->g, ng, t + h, ph3 + 2 * ng, rc3 + 2 * nr2);
+}
+
 /* RK4 with fixed steps over [0, np dt]: h = stride dt / substeps (substeps
 ** >= 1 steps per recorded sample) or, with substeps = 1 and sps > 1, h = sps
 ** stride dt (one step per sps recorded samples). The mesh stiffness of each
@@ -340,16 +426,15 @@ static void mesh_k_table(const dyn *d, long nstep, double h, double *kqt)
 ** transmitted mesh forces of every group at every recorded sample (every
 ** stride-th): at the step nodes from the state, between them (sps > 1) from
 ** the cubic Hermite interpolant of the displacements on the step (the
-** displacements and rates at both ends; error O(h^4), the order of RK4). */
+** displacements and rates at both ends; error O(h^4), the order of RK4).
+** ph3, rc3: room for one step's time tables (blk_tv3). */
 GQ_HOT static void blk_march(blk *b, long np, int substeps, int sps, int stride, double dt, double *Y,
                              double *wk, const double *kqt, double *kv, const double *sign, double complex *P,
-                             int ngrp_out, double *S0, double *S1)
+                             int ngrp_out, double *S0, double *S1, double complex *ph3, double *rc3)
 {
     const dyn *d = b->d;
-    size_t N = (size_t)2 * b->n * b->nc, H = N / 2;
-    /* classical RK4 on [q, v]: the q-stages are the v of the stage before */
-    double *a1 = wk, *a2 = wk + H, *a3 = wk + 2 * H, *a4 = wk + 3 * H, *yt = wk + 4 * H;
-    double *q = Y, *v = Y + H, *qt = yt, *vt = yt + H, *vs = wk + 6 * H;
+    size_t H = (size_t)b->n * b->nc;
+    double *v = Y + H;
     double h = dt * stride * sps / substeps;
     long nstep = np / stride / sps * substeps;
     size_t ns = (size_t)d->nm * b->nc;
@@ -362,39 +447,8 @@ GQ_HOT static void blk_march(blk *b, long np, int substeps, int sps, int stride,
             if (sps > 1) blk_project(b, v, S0 + ns);   /* the rates at the node */
         }
         if (s == nstep) break;
-        const double *kq = kqt + (size_t)s * 3 * nm;
-        double h2 = 0.5 * h, h6 = h / 6.0;
-        /* stage 1 at (q, v); vs accumulates v + 2 v2 + 2 v3 + v4 for the q update */
-        for (int e = 0; e < nm; e++) kv[e] = kq[3 * e];
-        blk_rhs(b, t, 0, kv, Y, a1);
-#pragma omp simd
-        for (size_t a = 0; a < H; a++) {
-            qt[a] = q[a] + h2 * v[a];
-            vt[a] = v[a] + h2 * a1[a];
-            vs[a] = v[a] + 2.0 * vt[a];
-        }
-        for (int e = 0; e < nm; e++) kv[e] = kq[3 * e + 1];
-        blk_rhs(b, t + h2, 0, kv, yt, a2);
-#pragma omp simd
-        for (size_t a = 0; a < H; a++) {
-            qt[a] = q[a] + h2 * vt[a];
-            vt[a] = v[a] + h2 * a2[a];
-            vs[a] += 2.0 * vt[a];
-        }
-        blk_rhs(b, t + h2, 1, kv, yt, a3);
-#pragma omp simd
-        for (size_t a = 0; a < H; a++) {
-            qt[a] = q[a] + h * vt[a];
-            vt[a] = v[a] + h * a3[a];
-            vs[a] += vt[a];
-        }
-        for (int e = 0; e < nm; e++) kv[e] = kq[3 * e + 2];
-        blk_rhs(b, t + h, 0, kv, yt, a4);
-#pragma omp simd
-        for (size_t a = 0; a < H; a++) {
-            q[a] += h6 * vs[a];
-            v[a] += h6 * (a1[a] + 2.0 * (a2[a] + a3[a]) + a4[a]);
-        }
+        blk_tv3(b, t, h, ph3, rc3);
+        blk_step(b, t, h, kqt + (size_t)s * 3 * nm, kv, Y, wk, ph3, rc3);
         if (P && sps > 1) {
             /* the samples inside the step: cubic Hermite of the projections */
             blk_project(b, Y, S1);
@@ -410,6 +464,81 @@ GQ_HOT static void blk_march(blk *b, long np, int substeps, int sps, int stride,
             }
         }
     }
+}
+
+/* The march of blk_march without records (pass 1), in slices of columns:
+** every column is an ODE of its own (A(t) acts column by column), so each
+** slice of W columns (a multiple of BLK_W) is copied into a compact 2n x W
+** block and marched over a tile of BLK_TILE steps before the next slice
+** takes the same steps: a slice's state and RK4 temporaries stay in L1
+** across its steps. The time tables of the tile (blk_tv3) are formed once and
+** serve every slice. Each column's arithmetic is blk_march's, term by term,
+** so the result does not change a bit. GQ_ENOMEM on failure. */
+enum { BLK_TILE = 32 };
+GQ_HOT static int blk_march_sliced(const blk *b, long nstep, double h, double *Y, const double *kqt, double *kv,
+                                   int W)
+{
+    const dyn *d = b->d;
+    int n = b->n, nc = b->nc, nm = d->nm, ng = b->ng, nr2 = 2 * d->nrot;
+    /* the slices: the homogeneous chunks and the forced ones apart (blk_force
+    ** then runs in the forced slices only), each part in slices of at most W
+    ** columns, as even as whole chunks allow */
+    int wch = W / BLK_W > 0 ? W / BLK_W : 1, nch = nc / BLK_W, hch = b->c0 / BLK_W < nch ? b->c0 / BLK_W : nch;
+    if (hch < 0) hch = 0;
+    int cut[2 * (96 / BLK_W) + 3], nsl = 0;   /* slice sl: columns cut[sl] .. cut[sl + 1] - 1 */
+    if (nch > 96 / BLK_W) wch = (nch + 96 / BLK_W - 1) / (96 / BLK_W) > wch ? (nch + 96 / BLK_W - 1) / (96 / BLK_W) : wch;
+    cut[0] = 0;
+    for (int part = 0; part < 2; part++) {
+        int a = part ? hch : 0, z = part ? nch : hch, k = (z - a + wch - 1) / wch;
+        for (int q = 1; q <= k; q++) cut[++nsl] = (a + (int)((long)(z - a) * q / k)) * BLK_W;
+    }
+    double *Ys = blk_calloc((size_t)2 * n * nc);
+    double *fs = blk_calloc((size_t)nm * nc);   /* the whole block's forcing, shared by the slices */
+    double *wk = blk_calloc((size_t)7 * n * nc);
+    int *gcs = gq_calloc((size_t)nsl * ng, sizeof(int));
+    blk *bs = gq_calloc((size_t)nsl, sizeof(blk));
+    double complex *pht = gq_calloc((size_t)BLK_TILE * 3 * ng, sizeof(double complex));
+    double *rct = gq_calloc((size_t)BLK_TILE * 3 * (nr2 > 0 ? nr2 : 1), sizeof(double));
+    int rc = GQ_OK;
+    if (!Ys || !fs || !wk || !gcs || !bs || !pht || !rct) { rc = GQ_ENOMEM; goto out; }
+    blk bf = *b;   /* blk_force on the whole block's columns */
+    bf.f = fs;
+    bf.fnc = nc;
+    bf.force = &bf;
+    for (int sl = 0; sl < nsl; sl++) {
+        int cs = cut[sl], ws = cut[sl + 1] - cs;
+        for (int g = 0; g < ng; g++) gcs[(size_t)sl * ng + g] = b->gcol[g] - cs;
+        bs[sl] = *b;
+        bs[sl].nc = ws;
+        bs[sl].c0 = b->c0 - cs;
+        bs[sl].gcol = gcs + (size_t)sl * ng;
+        bs[sl].f = fs + cs;
+        bs[sl].fnc = nc;
+        bs[sl].force = bs[sl].c0 < ws ? &bf : NULL;
+        double *y = Ys + (size_t)2 * n * cs;
+        for (int r = 0; r < 2 * n; r++) memcpy(y + (size_t)r * ws, Y + (size_t)r * nc + cs, sizeof(double) * ws);
+    }
+    for (long s0 = 0; s0 < nstep; s0 += BLK_TILE) {
+        int nk = nstep - s0 < BLK_TILE ? (int)(nstep - s0) : BLK_TILE;
+        for (int k = 0; k < nk; k++)
+            blk_tv3(b, (s0 + k) * h, h, pht + (size_t)k * 3 * ng, rct + (size_t)k * 3 * nr2);
+        for (int sl = 0; sl < nsl; sl++) {
+            double *y = Ys + (size_t)2 * n * cut[sl];
+            for (int k = 0; k < nk; k++) {
+                long s = s0 + k;
+                blk_step(&bs[sl], s * h, h, kqt + (size_t)s * 3 * nm, kv, y, wk, pht + (size_t)k * 3 * ng,
+                         rct + (size_t)k * 3 * nr2);
+            }
+        }
+    }
+    for (int sl = 0; sl < nsl; sl++) {
+        int cs = cut[sl], ws = cut[sl + 1] - cs;
+        const double *y = Ys + (size_t)2 * n * cs;
+        for (int r = 0; r < 2 * n; r++) memcpy(Y + (size_t)r * nc + cs, y + (size_t)r * ws, sizeof(double) * ws);
+    }
+out:
+    free(Ys); free(fs); free(wk); free(gcs); free(bs); free(pht); free(rct);
+    return rc;
 }
 
 /* The forced groups of an error set: the torque, then every error class of
@@ -476,6 +605,7 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
     return gq_ls_floquet_basis_kt(d, e, k, sign, torque_Nm, Tp_s, np, substeps, stride, NULL, b, err);
 }
 
+int floquet_slice_w = 16;
 int gq_ls_floquet_basis_kt(const dyn *d, const gq_errors *e, const gq_kinematics *k, const double *sign,
                            double torque_Nm, double Tp_s, long np, int substeps, int stride, const double *kqt,
                            ls_basis *b, gq_error *err)
@@ -489,6 +619,7 @@ int gq_ls_floquet_basis_kt(const dyn *d, const gq_errors *e, const gq_kinematics
     double *kq = NULL, *kv = NULL, *Y = NULL, *wk = NULL, *s = NULL, *Y0 = NULL, *Yst = NULL;
     double complex *Z = NULL, *Zr = NULL, *ph = NULL;
     lapack_int *ipiv = NULL;
+    double rc3[3 * 2 * 3 * GQ_MAX_STAGES];
     double *S0 = NULL;
     int sps = substeps < 0 ? -substeps : 1;   /* recorded samples per step */
     int sub = substeps < 0 ? 1 : substeps;    /* steps per recorded sample */
@@ -508,21 +639,21 @@ int gq_ls_floquet_basis_kt(const dyn *d, const gq_errors *e, const gq_kinematics
     /* the blocks padded with zero columns to whole chunks of blk_rhs */
     int nc1 = (n2 + nf + BLK_W - 1) / BLK_W * BLK_W, nc2 = (nf + BLK_W - 1) / BLK_W * BLK_W;
     size_t N1 = (size_t)n2 * nc1;
-    Y = gq_calloc(N1, sizeof(double));
+    Y = blk_calloc(N1);
     long nstep = np / stride / sps * sub;
     if (!kqt) kq = gq_calloc(3 * (size_t)nm * nstep, sizeof(double));
     kv = gq_calloc((size_t)nm, sizeof(double));
-    wk = gq_calloc(7 * N1 / 2 + 1, sizeof(double));
-    s = gq_calloc(3 * (size_t)nc1 + (size_t)nm * nc1, sizeof(double));
+    wk = blk_calloc(7 * N1 / 2 + 1);
+    s = blk_calloc((size_t)nm * nc1);
     b->mu = gq_calloc((size_t)ng, sizeof(double complex));
     b->P = gq_ls_alloc_large((size_t)ng * (np / stride) * nm * sizeof(double complex));
     Z = gq_calloc((size_t)n2 * n2, sizeof(double complex));
     Zr = gq_calloc((size_t)n2, sizeof(double complex));
     ipiv = gq_calloc((size_t)n2, sizeof(lapack_int));
-    ph = gq_calloc((size_t)ng, sizeof(double complex));
+    ph = gq_calloc(3 * (size_t)ng, sizeof(double complex));
     Y0 = gq_calloc((size_t)n2 * nc2, sizeof(double));
-    Yst = gq_calloc((size_t)n2 * nc2, sizeof(double));
-    S0 = gq_calloc(5 * (size_t)nm * nc2, sizeof(double));
+    Yst = blk_calloc((size_t)n2 * nc2);
+    S0 = blk_calloc(5 * (size_t)nm * nc2);
     if (!S0 || !gcol1 || !gcol2 || (!kq && !kqt) || !kv || !Y || !wk || !s || !b->mu || !b->P || !Z || !Zr || !ipiv || !ph || !Y0 || !Yst) {
         free(gcol1); free(gcol2);
         goto nomem;
@@ -534,12 +665,16 @@ int gq_ls_floquet_basis_kt(const dyn *d, const gq_errors *e, const gq_kinematics
     }
     /* pass 1: Phi (identity start) and the forced columns from rest */
     for (int r = 0; r < n2; r++) Y[(size_t)r * nc1 + r] = 1.0;
-    blk b1 = {d, n, nc1, n2, ng, b->g, gcol1, s, s + nc1, s + 3 * nc1, ph, {0}};
+    blk b1 = {d, n, nc1, n2, ng, b->g, gcol1, s, nc1, NULL, NULL, NULL};
+    b1.force = &b1;
     if (!kqt) {
         mesh_k_table(d, nstep, b->dt_s * stride * sps / sub, kq);
         kqt = kq;
     }
-    blk_march(&b1, np, sub, sps, stride, b->dt_s, Y, wk, kqt, kv, sign, NULL, 0, NULL, NULL);
+    if (floquet_slice_w > 0) {
+        if (blk_march_sliced(&b1, nstep, b->h_s, Y, kqt, kv, floquet_slice_w)) goto nomem;
+    } else
+        blk_march(&b1, np, sub, sps, stride, b->dt_s, Y, wk, kqt, kv, sign, NULL, 0, NULL, NULL, ph, rc3);
     /* periodic initial states: (mu I - Phi) Y0 = Yp(Tp) */
     for (int g = 0; g < ng && !rc; g++) {
         double complex mu = g == 0 ? 1.0 : cexp(I * b->g[g].nu * d->w_in * Tp_s);
@@ -565,9 +700,11 @@ int gq_ls_floquet_basis_kt(const dyn *d, const gq_errors *e, const gq_kinematics
     if (!rc) {
         /* pass 2: the steady states over [0, Tp], recorded */
         memcpy(Yst, Y0, sizeof(double) * (size_t)n2 * nc2);
-        memset(s, 0, sizeof(double) * (3 * (size_t)nc1 + (size_t)nm * nc1));
-        blk b2 = {d, n, nc2, 0, ng, b->g, gcol2, s, s + nc2, s + 3 * nc2, ph, {0}};
-        blk_march(&b2, np, sub, sps, stride, b->dt_s, Yst, wk, kqt, kv, sign, b->P, ng, S0, S0 + 2 * (size_t)nm * nc2);
+        memset(s, 0, sizeof(double) * (size_t)nm * nc1);
+        blk b2 = {d, n, nc2, 0, ng, b->g, gcol2, s, nc2, NULL, NULL, NULL};
+        b2.force = &b2;
+        blk_march(&b2, np, sub, sps, stride, b->dt_s, Yst, wk, kqt, kv, sign, b->P, ng, S0, S0 + 2 * (size_t)nm * nc2,
+                  ph, rc3);
         /* the Floquet condition after pass 2: Y(Tp) = mu Y(0) */
         double dmax = 0, ymax = 0;
         for (int g = 0; g < ng; g++)
