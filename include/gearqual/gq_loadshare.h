@@ -500,6 +500,7 @@ typedef struct gq_ls_dynamic_cfg {
     int estimate_unum;          /* 1: also the basis at twice the step (u_num by step halving) */
     int serial_bases;           /* tests: 1 = the bases one after the other (default: each on a thread) */
     int own_step_tables;        /* tests: 1 = each basis its own step table (default: shared at the step) */
+    int whole_block_march;      /* tests: 1 = each basis' first pass as one block of columns (default: in slices) */
     int intervals;              /* dynamic_intervals: reachable sets from the Floquet basis (default yes) */
     int interval_max_eval;      /* dynamic_interval_evals: evaluations per stage search (default 32) */
     int no_outer_lower;         /* bench: 1 = skip the certified lower outer bound (its cost measured) */

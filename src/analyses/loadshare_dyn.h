@@ -45,6 +45,7 @@ typedef struct dyn {
     ** without errors: the torsional wind-up (large u) is taken out, so the
     ** relative tolerance applies to the motion about it, not to the wind-up */
     double *ys, *yfull, *zb;
+    int whole_block;  /* tests: 1 = the Floquet solver's pass 1 as one block, not in slices (the same bits) */
 } dyn;
 
 /* ------------------------------------------------ Floquet solver */

@@ -533,6 +533,7 @@ int gq_ls_dynamic_run(const gq_case *c, const gq_model *m, const gq_ls_dynamic_c
     d.nu = k.nu;
     d.w_in = w_in;
     d.tscale = scale;
+    d.whole_block = cfg->whole_block_march;
     size_t nn = (size_t)n * n;
     double *Kb = gq_calloc(nn, sizeof(double)), *Cb = gq_calloc(nn, sizeof(double));
     double *K0 = gq_calloc(nn, sizeof(double)), *y = gq_calloc(2 * (size_t)n, sizeof(double));

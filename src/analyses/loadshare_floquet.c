@@ -51,6 +51,27 @@
 ** adaptive ARKODE path stays as the cross-check ([loadshare] dynamic_solver
 ** = arkode, and gearqual run --nightly). Pure: no I/O.
 **
+** How the march is laid out, and why (measured on the flagship: n = 36,
+** pass 1 on 96 columns, pass 2 on 24, 10368 steps; one basis at the step,
+** fastest of repeated runs, CPU time, on a 2-core AVX-512 machine):
+**   - every block array starts on a 64-byte boundary (blk_calloc). With
+**     calloc's 16-byte alignment every vector load and store of BLK_W
+**     doubles straddled two cache lines: 0.325 s per basis before, 0.261 s
+**     after (0.38-0.40 s against 0.33 s at a higher load);
+**   - pass 1 is marched in slices of BLK_SLICE = 24 columns (blk_march_sliced:
+**     each column is an ODE of its own), every step of a tile of 32 steps
+**     before the next slice, so a step streams one slice's state and RK4
+**     temporaries (62 KB), not the whole block's (245 KB): 0.242 s against
+**     0.261 s whole; 32 columns the same, 16 columns 0.266 s and 8 columns
+**     0.316 s (fewer chunks share each walk of the sparse structure). With
+**     the four bases on two cores the difference is within the noise;
+**   - the right-hand side is not bound by its arithmetic: the same time with
+**     its multiplies and adds contracted to FMA (off in this ISO C build, and
+**     kept off: it changes the bits), with the rows of the constant part
+**     taken two at a time, and with 12 chunks per group instead of 6.
+** Every variant gives the same bits (tested: the whole block against the
+** slices).
+**
 ** Floquet (1883); for the periodic boundary condition of a linear periodic
 ** system see e.g. Nayfeh & Balachandran, Applied Nonlinear Dynamics (1995),
 ** sec. 3.3.
@@ -355,13 +376,12 @@ static void mesh_k_table(const dyn *d, long nstep, double h, double *kqt)
     for (long s = 0; s < nstep; s++) mesh_k_step(d, s * h, h, kqt + (size_t)s * 3 * d->nm);
 }
 
-/* One classical RK4 step of the block from t (step h) on [q, v] = [Y, Y + H]:
+/* One classical RK4 step of the block (step h) on [q, v] = [Y, Y + H]:
 ** the q-stages are the v of the stage before. kq: the step's moment-matched
 ** stiffness (3 per mesh); ph3, rc3: blk_tv at t, t + h/2, t + h (ng and
 ** 2 nrot entries apart). wk: 7 H doubles. */
-static inline __attribute__((always_inline)) void blk_step(blk *b, double t, double h, const double *kq, double *kv,
-                                                           double *Y, double *wk, const double complex *ph3,
-                                                           const double *rc3)
+static inline __attribute__((always_inline)) void blk_step(blk *b, double h, const double *kq, double *kv, double *Y,
+                                                           double *wk, const double complex *ph3, const double *rc3)
 {
     size_t H = (size_t)b->n * b->nc;
     int nm = b->d->nm, ng = b->ng, nr2 = 2 * b->d->nrot;
@@ -405,7 +425,6 @@ static inline __attribute__((always_inline)) void blk_step(blk *b, double t, dou
         q[a] += h6 * vs[a];
         v[a] += h6 * (a1[a] + 2.0 * (a2[a] + a3[a]) + a4[a]);
     }
-    (void)t;
 }
 
 /* The time tables of a step from t = s h (blk_tv at t, t + h/2, t + h; the
@@ -448,7 +467,7 @@ GQ_HOT static void blk_march(blk *b, long np, int substeps, int sps, int stride,
         }
         if (s == nstep) break;
         blk_tv3(b, t, h, ph3, rc3);
-        blk_step(b, t, h, kqt + (size_t)s * 3 * nm, kv, Y, wk, ph3, rc3);
+        blk_step(b, h, kqt + (size_t)s * 3 * nm, kv, Y, wk, ph3, rc3);
         if (P && sps > 1) {
             /* the samples inside the step: cubic Hermite of the projections */
             blk_project(b, Y, S1);
@@ -474,7 +493,7 @@ GQ_HOT static void blk_march(blk *b, long np, int substeps, int sps, int stride,
 ** across its steps. The time tables of the tile (blk_tv3) are formed once and
 ** serve every slice. Each column's arithmetic is blk_march's, term by term,
 ** so the result does not change a bit. GQ_ENOMEM on failure. */
-enum { BLK_TILE = 32 };
+enum { BLK_TILE = 32, BLK_SLICE = 3 * BLK_W };
 GQ_HOT static int blk_march_sliced(const blk *b, long nstep, double h, double *Y, const double *kqt, double *kv,
                                    int W)
 {
@@ -485,16 +504,15 @@ GQ_HOT static int blk_march_sliced(const blk *b, long nstep, double h, double *Y
     ** columns, as even as whole chunks allow */
     int wch = W / BLK_W > 0 ? W / BLK_W : 1, nch = nc / BLK_W, hch = b->c0 / BLK_W < nch ? b->c0 / BLK_W : nch;
     if (hch < 0) hch = 0;
-    int cut[2 * (96 / BLK_W) + 3], nsl = 0;   /* slice sl: columns cut[sl] .. cut[sl + 1] - 1 */
-    if (nch > 96 / BLK_W) wch = (nch + 96 / BLK_W - 1) / (96 / BLK_W) > wch ? (nch + 96 / BLK_W - 1) / (96 / BLK_W) : wch;
-    cut[0] = 0;
+    int *cut = gq_calloc((size_t)nch + 2, sizeof(int)), nsl = 0;   /* slice sl: columns cut[sl] .. cut[sl + 1] - 1 */
+    if (!cut) return GQ_ENOMEM;
     for (int part = 0; part < 2; part++) {
         int a = part ? hch : 0, z = part ? nch : hch, k = (z - a + wch - 1) / wch;
         for (int q = 1; q <= k; q++) cut[++nsl] = (a + (int)((long)(z - a) * q / k)) * BLK_W;
     }
     double *Ys = blk_calloc((size_t)2 * n * nc);
     double *fs = blk_calloc((size_t)nm * nc);   /* the whole block's forcing, shared by the slices */
-    double *wk = blk_calloc((size_t)7 * n * nc);
+    double *wk = blk_calloc((size_t)7 * n * wch * BLK_W);   /* the RK4 temporaries of the widest slice */
     int *gcs = gq_calloc((size_t)nsl * ng, sizeof(int));
     blk *bs = gq_calloc((size_t)nsl, sizeof(blk));
     double complex *pht = gq_calloc((size_t)BLK_TILE * 3 * ng, sizeof(double complex));
@@ -526,7 +544,7 @@ GQ_HOT static int blk_march_sliced(const blk *b, long nstep, double h, double *Y
             double *y = Ys + (size_t)2 * n * cut[sl];
             for (int k = 0; k < nk; k++) {
                 long s = s0 + k;
-                blk_step(&bs[sl], s * h, h, kqt + (size_t)s * 3 * nm, kv, y, wk, pht + (size_t)k * 3 * ng,
+                blk_step(&bs[sl], h, kqt + (size_t)s * 3 * nm, kv, y, wk, pht + (size_t)k * 3 * ng,
                          rct + (size_t)k * 3 * nr2);
             }
         }
@@ -537,7 +555,7 @@ GQ_HOT static int blk_march_sliced(const blk *b, long nstep, double h, double *Y
         for (int r = 0; r < 2 * n; r++) memcpy(Y + (size_t)r * nc + cs, y + (size_t)r * ws, sizeof(double) * ws);
     }
 out:
-    free(Ys); free(fs); free(wk); free(gcs); free(bs); free(pht); free(rct);
+    free(cut); free(Ys); free(fs); free(wk); free(gcs); free(bs); free(pht); free(rct);
     return rc;
 }
 
@@ -605,7 +623,6 @@ int gq_ls_floquet_basis(const dyn *d, const gq_errors *e, const gq_kinematics *k
     return gq_ls_floquet_basis_kt(d, e, k, sign, torque_Nm, Tp_s, np, substeps, stride, NULL, b, err);
 }
 
-int floquet_slice_w = 16;
 int gq_ls_floquet_basis_kt(const dyn *d, const gq_errors *e, const gq_kinematics *k, const double *sign,
                            double torque_Nm, double Tp_s, long np, int substeps, int stride, const double *kqt,
                            ls_basis *b, gq_error *err)
@@ -671,8 +688,8 @@ int gq_ls_floquet_basis_kt(const dyn *d, const gq_errors *e, const gq_kinematics
         mesh_k_table(d, nstep, b->dt_s * stride * sps / sub, kq);
         kqt = kq;
     }
-    if (floquet_slice_w > 0) {
-        if (blk_march_sliced(&b1, nstep, b->h_s, Y, kqt, kv, floquet_slice_w)) goto nomem;
+    if (!d->whole_block) {
+        if (blk_march_sliced(&b1, nstep, b->h_s, Y, kqt, kv, BLK_SLICE)) goto nomem;
     } else
         blk_march(&b1, np, sub, sps, stride, b->dt_s, Y, wk, kqt, kv, sign, NULL, 0, NULL, NULL, ph, rc3);
     /* periodic initial states: (mu I - Phi) Y0 = Yp(Tp) */

@@ -929,7 +929,8 @@ END_TEST
 ** support reading) each on a thread of their own give the same results, bit
 ** for bit, as one after the other; and the moment-matched stiffness table
 ** shared by the bases at the step gives the same bits as each basis
-** computing its own. */
+** computing its own, and the first pass marched in slices of columns (the
+** default) the same bits as the whole block at once. */
 START_TEST(test_threaded_bases_bit_identical)
 {
     gq_case c;
@@ -938,10 +939,11 @@ START_TEST(test_threaded_bases_bit_identical)
     reach_cfg(&c, &cfg, 3, an);   /* an anisotropic ring: the readings differ */
     gq_model *m = build(&c);
     cfg.estimate_unum = 1;
-    gq_results *r[3];
-    for (int k = 0; k < 3; k++) {
+    gq_results *r[4];
+    for (int k = 0; k < 4; k++) {
         cfg.serial_bases = k == 1;
         cfg.own_step_tables = k == 2;   /* each basis its own moment table: the shared one gives the same bits */
+        cfg.whole_block_march = k == 3; /* pass 1 as one block: the slices give the same bits */
         r[k] = gq_results_alloc();
         gq_error err;
         gq_error_clear(&err);
@@ -949,7 +951,7 @@ START_TEST(test_threaded_bases_bit_identical)
         ck_assert_msg(rc == GQ_OK, "run: %s", err.msg);
     }
     int nnum = 0;
-    for (int k = 1; k < 3; k++) {
+    for (int k = 1; k < 4; k++) {
         ck_assert_int_eq(r[0]->n, r[k]->n);
         for (int a = 0; a < r[0]->n; a++) {
             const gq_value *x = &r[0]->v[a], *y = gq_results_get(r[k], x->key);
@@ -958,7 +960,7 @@ START_TEST(test_threaded_bases_bit_identical)
             ck_assert_int_eq(x->nrow * x->ncol, y->nrow * y->ncol);
             ck_assert_msg(memcmp(x->data, y->data, sizeof(double) * (size_t)(x->nrow * x->ncol)) == 0,
                           "%s differs between threaded and %s bases", x->key,
-                          k == 1 ? "serial" : "own-table");
+                          k == 1 ? "serial" : k == 2 ? "own-table" : "whole-block");
             nnum++;
         }
     }
@@ -966,7 +968,7 @@ START_TEST(test_threaded_bases_bit_identical)
     ck_assert(res_scalar(r[0], "loadshare_dynamic.s1_max.u_num") > 0);
     ck_assert(gq_results_get(r[0], "loadshare_dynamic.s1_max_reachable_by_isotropic") != NULL);
     ck_assert(gq_results_get(r[0], "loadshare_dynamic.s1_max_reachable_by_aniso50") != NULL);
-    for (int k = 0; k < 3; k++) gq_results_free(r[k]);
+    for (int k = 0; k < 4; k++) gq_results_free(r[k]);
     gq_model_free(m);
 }
 END_TEST
