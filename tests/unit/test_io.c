@@ -8,6 +8,7 @@
 #define _XOPEN_SOURCE 700
 #include <check.h>
 #include <ctype.h>
+#include <fcntl.h>
 #include <ftw.h>
 #include <jansson.h>
 #include <math.h>
@@ -352,6 +353,101 @@ START_TEST(test_junit)
 }
 END_TEST
 
+/* The digest memo: the manifest and the package digest with a memo are
+** those without, and a file changed after it was hashed is hashed again,
+** even with its size and modification time put back (its status-change
+** time moved); a file added later is listed. */
+START_TEST(test_manifest_memo)
+{
+    char *dir = make_tmpdir();
+    char p[256], q[256], h0[65], h1[65];
+    snprintf(p, sizeof p, "%s/a.txt", dir);
+    put_file(p, "first", 5);
+    snprintf(q, sizeof q, "%s/sub", dir);
+    ck_assert_int_eq(mkdir(q, 0777), 0);
+    for (int i = 0; i < 12; i++) {   /* more than the serial cut-off of the hashing loop */
+        char f[300], t[16];
+        snprintf(f, sizeof f, "%s/sub/f%02d", dir, i);
+        int n = snprintf(t, sizeof t, "file %d", i);
+        put_file(f, t, (size_t)n);
+    }
+    gq_error err;
+    gq_error_clear(&err);
+    gq_manifest_memo *memo = gq_manifest_memo_alloc();
+    ck_assert_ptr_nonnull(memo);
+    ck_assert_int_eq(gq_io_manifest_digest(dir, "r.pdf", h0, &err), GQ_OK);
+    ck_assert_int_eq(gq_io_manifest_digest_memo(dir, "r.pdf", memo, h1, &err), GQ_OK);
+    ck_assert_str_eq(h0, h1);
+    /* a.txt rewritten in place, same size, its modification time put back */
+    struct stat st;
+    ck_assert_int_eq(stat(p, &st), 0);
+    FILE *f = fopen(p, "r+");
+    ck_assert_ptr_nonnull(f);
+    fputs("FIRST", f);
+    fclose(f);
+    struct timespec tt[2] = { st.st_atim, st.st_mtim };
+    ck_assert_int_eq(utimensat(AT_FDCWD, p, tt, 0), 0);
+    snprintf(q, sizeof q, "%s/r.pdf", dir);   /* the file the digest left out, added */
+    put_file(q, "%PDF", 4);
+    ck_assert_int_eq(gq_io_manifest_digest_memo(dir, "r.pdf", memo, h1, &err), GQ_OK);
+    ck_assert_int_eq(gq_io_manifest_digest(dir, "r.pdf", h0, &err), GQ_OK);
+    ck_assert_str_eq(h0, h1);
+    ck_assert_int_eq(gq_io_write_manifest_memo(dir, memo, &err), GQ_OK);
+    snprintf(q, sizeof q, "%s/MANIFEST.sha256", dir);
+    char *m1 = gqt_slurp_must(q, NULL);
+    ck_assert_int_eq(gq_io_write_manifest(dir, &err), GQ_OK);
+    char *m0 = gqt_slurp_must(q, NULL);
+    ck_assert_str_eq(m0, m1);
+    char hx[65];
+    gq_io_sha256_hex("FIRST", 5, hx);
+    ck_assert_ptr_nonnull(strstr(m1, hx));
+    ck_assert_ptr_nonnull(strstr(m1, "  r.pdf\n"));
+    free(m0);
+    free(m1);
+    gq_manifest_memo_free(memo);
+    gq_manifest_memo_free(NULL);
+    rm_tree(dir);
+}
+END_TEST
+
+/* The data files' numbers are printf's %.9g, character for character, at
+** the edges of the format too (signed zero, subnormal, huge, rounding up to
+** a new power of ten, exponent switch points, a NaN). */
+START_TEST(test_csv_numbers_as_printf)
+{
+    char *dir = make_tmpdir(), data[300], p[400];
+    snprintf(data, sizeof data, "%s/data", dir);
+    static const double v[] = { -0.0, 4.9e-324, 2.2250738585072014e-308, 1.7976931348623157e308, 9.9999999951,
+                                0.000099999999951, 1e-5, 123456789.5, 1234567890123.0, -1.0 / 3.0, 0.1 + 0.2,
+                                -2.5e-300, 1e16, NAN, INFINITY, -INFINITY };
+    enum { N = sizeof v / sizeof v[0] };
+    gq_results *r = gq_results_alloc();
+    /* the store refuses non-finite values, so the table is put finite and then edited */
+    double fin[2 * N];
+    for (int i = 0; i < 2 * N; i++) fin[i] = 1.0;
+    ck_assert_int_eq(gq_results_put(r, "x.edge", "-", NULL, N, 2, fin, NULL, NULL, NULL), GQ_OK);
+    gq_value *e = &r->v[r->n - 1];
+    for (int i = 0; i < N; i++) {
+        e->data[2 * i] = v[i];
+        e->data[2 * i + 1] = -v[N - 1 - i];
+    }
+    gq_error err;
+    gq_error_clear(&err);
+    ck_assert_int_eq(gq_io_write_data_csv(data, r, &err), GQ_OK);
+    char want[4096] = "col_1,col_2\n";
+    for (int i = 0; i < N; i++) {
+        size_t l = strlen(want);
+        snprintf(want + l, sizeof want - l, "%.9g,%.9g\n", v[i], -v[N - 1 - i]);
+    }
+    snprintf(p, sizeof p, "%s/x.edge.csv", data);
+    char *t = gqt_slurp_must(p, NULL);
+    ck_assert_str_eq(t, want);
+    free(t);
+    gq_results_free(r);
+    rm_tree(dir);
+}
+END_TEST
+
 /* ---- results.json ------------------------------------------------------- */
 
 START_TEST(test_results_json_roundtrip)
@@ -589,16 +685,74 @@ START_TEST(test_dump_json_split_same_bytes)
 }
 END_TEST
 
+/* results.json in two steps (the analyses formatted ahead, the document
+** after) is the one-step document byte for byte, with values large enough
+** to be split and small ones; one pre serves two writes alike. */
+START_TEST(test_results_json_pre_same_bytes)
+{
+    char *dir = make_tmpdir(), p0[300], p1[300], p2[300];
+    snprintf(p0, sizeof p0, "%s/one.json", dir);
+    snprintf(p1, sizeof p1, "%s/two.json", dir);
+    snprintf(p2, sizeof p2, "%s/again.json", dir);
+    gq_results *r = gq_results_alloc();
+    enum { NR = 400 };
+    double *tab = malloc(2 * NR * sizeof *tab);
+    for (int i = 0; i < NR; i++) {
+        tab[2 * i] = i * 1e-3;
+        tab[2 * i + 1] = sin(i * 0.1) / 3.0;
+    }
+    const char *cols[2] = { "t [s]", "x [m]" };
+    double f[3] = { 0.0, 1.0 / 3.0, 7.25 };
+    ck_assert_int_eq(gq_results_put(r, "sweep.history", "m", "history", NR, 2, tab, cols, NULL, NULL), GQ_OK);
+    ck_assert_int_eq(gq_results_put(r, "modal.frequencies_hz", "Hz", "f", 3, 1, f, NULL, NULL, NULL), GQ_OK);
+    gq_results_put_scalar(r, "ls.pi_1", "-", 1.0305, NULL);
+    gq_results_put_vector(r, "ls.big", "-", NR, tab, NULL);
+    gq_results_put_text(r, "ls.note", "a \"quoted\" note", NULL);
+    gq_checks *k = sample_checks();
+    gq_run_info *info = calloc(1, sizeof *info);
+    snprintf(info->version, sizeof info->version, "0.1.0");
+    info->total_time_s = 0.5;
+    gq_error err;
+    gq_error_clear(&err);
+    ck_assert_int_eq(gq_io_write_results_json_req(p0, NULL, r, k, NULL, info, &err), GQ_OK);
+    gq_json_pre *pre = NULL;
+    ck_assert_int_eq(gq_io_results_json_pre(r, &pre, &err), GQ_OK);
+    ck_assert_int_eq(gq_io_write_results_json_pre(p1, NULL, r, k, NULL, info, pre, &err), GQ_OK);
+    ck_assert_int_eq(gq_io_write_results_json_pre(p2, NULL, r, k, NULL, info, pre, &err), GQ_OK);
+    gq_io_results_json_pre_free(pre);
+    gq_io_results_json_pre_free(NULL);
+    size_t n0 = 0, n1 = 0, n2 = 0;
+    char *t0 = gqt_slurp_must(p0, &n0), *t1 = gqt_slurp_must(p1, &n1), *t2 = gqt_slurp_must(p2, &n2);
+    ck_assert(n0 > 10000);
+    ck_assert_uint_eq(n0, n1);
+    ck_assert_uint_eq(n0, n2);
+    ck_assert_msg(memcmp(t0, t1, n0) == 0, "two-step results.json differs from the one-step one");
+    ck_assert_msg(memcmp(t0, t2, n0) == 0, "a second write from the same pre differs");
+    ck_assert_ptr_null(strstr(t1, "gq-split"));
+    free(t0);
+    free(t1);
+    free(t2);
+    free(info);
+    free(tab);
+    gq_checks_free(k);
+    gq_results_free(r);
+    rm_tree(dir);
+}
+END_TEST
+
 Suite *suite_io(void)
 {
     Suite *s = suite_create("io");
     TCase *tc = tcase_create("writers");
     tcase_add_test(tc, test_sha256_nist);
     tcase_add_test(tc, test_sha256_file_and_manifest);
+    tcase_add_test(tc, test_manifest_memo);
     tcase_add_test(tc, test_csv);
+    tcase_add_test(tc, test_csv_numbers_as_printf);
     tcase_add_test(tc, test_junit);
     tcase_add_test(tc, test_results_json_roundtrip);
     tcase_add_test(tc, test_dump_json_split_same_bytes);
+    tcase_add_test(tc, test_results_json_pre_same_bytes);
     tcase_add_test(tc, test_read_write_text);
     suite_add_tcase(s, tc);
     return s;
