@@ -65,10 +65,16 @@
 **     0.261 s whole; 32 columns the same, 16 columns 0.266 s and 8 columns
 **     0.316 s (fewer chunks share each walk of the sparse structure). With
 **     the four bases on two cores the difference is within the noise;
+**   - what depends on t alone is formed once per distinct rate (blk_dups:
+**     the flagship's 10 error groups have 6 rates, its 3 anisotropic turning
+**     supports 2) and pass 2's records take the phasors of the step
+**     they start: 0.221 s against 0.233 s without;
 **   - the right-hand side is not bound by its arithmetic: the same time with
 **     its multiplies and adds contracted to FMA (off in this ISO C build, and
 **     kept off: it changes the bits), with the rows of the constant part
-**     taken two at a time, and with 12 chunks per group instead of 6.
+**     taken two at a time, and with 12 chunks per group instead of 6; each
+**     row's constant, mesh and support terms summed in registers (no
+**     read-modify-write of the accelerations per mesh) was 8 % slower.
 ** Every variant gives the same bits (tested: the whole block against the
 ** slices).
 **
@@ -120,21 +126,47 @@ typedef struct blk {
                                ** NULL when the slice holds no forced column) */
     const double complex *ph;  /* per group e^{i nu w t} at the stage's t (blk_tv) */
     const double *rc;          /* per turning support cos, sin of 2 rate t at the stage's t (blk_tv) */
+    const int *gdup, *rdup;    /* blk_dups */
 } blk;
 
 /* What the right-hand side needs of the time t alone, the same for every
 ** column: the phasor e^{i nu w t} of every error group and the cos, sin of
 ** 2 rate t of every turning support. */
-static void blk_tv(const dyn *d, const ls_group *g, int ng, double t, double complex *ph, double *rc)
+static void blk_tv(const blk *b, double t, double complex *ph, double *rc)
 {
-    for (int a = 0; a < ng; a++)
-        if (g[a].src != LS_GROUP_TORQUE) ph[a] = cexp(I * g[a].nu * d->w_in * t);
-    for (int a = 0; a < d->nrot; a++) {
+    const dyn *d = b->d;
+    for (int a = 0; a < b->ng; a++)
+        if (b->g[a].src != LS_GROUP_TORQUE)
+            ph[a] = b->gdup[a] < a ? ph[b->gdup[a]] : cexp(I * b->g[a].nu * d->w_in * t);
+    for (int a = 0; a < d->nrot && rc; a++) {
         const rot_support *r = &d->rot[a];
         double dk = 0.5 * (r->kx - r->ky), dc = 0.5 * (r->cx - r->cy), rt = r->rate_rad_s;
         rc[2 * a] = 1;
         rc[2 * a + 1] = 0;
-        if (dk != 0 || dc != 0) { rc[2 * a] = cos(2.0 * rt * t); rc[2 * a + 1] = sin(2.0 * rt * t); }
+        if (b->rdup[a] < a) { rc[2 * a] = rc[2 * b->rdup[a]]; rc[2 * a + 1] = rc[2 * b->rdup[a] + 1]; }
+        else if (dk != 0 || dc != 0) { rc[2 * a] = cos(2.0 * rt * t); rc[2 * a + 1] = sin(2.0 * rt * t); }
+    }
+}
+
+/* The same functions of t twice are computed once: gdup[g] is the first
+** group with group g's rate (g itself when none before), rdup[a] the first
+** anisotropic turning support with support a's rate (a itself when none
+** before, or when a is isotropic: its cos, sin are 1, 0). */
+static void blk_dups(const dyn *d, const ls_group *g, int ng, int *gdup, int *rdup)
+{
+    for (int a = 0; a < ng; a++) {
+        gdup[a] = a;
+        for (int q = 0; q < a; q++)
+            if (g[q].src != LS_GROUP_TORQUE && g[a].src != LS_GROUP_TORQUE && g[q].nu == g[a].nu) { gdup[a] = q; break; }
+    }
+    int an[3 * GQ_MAX_STAGES];
+    for (int a = 0; a < d->nrot; a++) {
+        const rot_support *r = &d->rot[a];
+        double dk = 0.5 * (r->kx - r->ky), dc = 0.5 * (r->cx - r->cy);   /* as blk_tv */
+        an[a] = dk != 0 || dc != 0;
+        rdup[a] = a;
+        for (int q = 0; q < a && an[a]; q++)
+            if (an[q] && d->rot[q].rate_rad_s == r->rate_rad_s) { rdup[a] = q; break; }
     }
 }
 
@@ -351,15 +383,19 @@ static void blk_project(const blk *b, const double *Y, double *S)
 ** from the mesh projections S of the columns (eq. 32-33, with the stiffness
 ** at the sample). */
 static void blk_record(const blk *b, long p, long np, double t, const double *S, const double *sign,
-                       double complex *P, int ngrp_out)
+                       double complex *P, int ngrp_out, const double complex *pht, double complex *phw)
 {
     const dyn *d = b->d;
     int nm = d->nm, nc = b->nc;
     double kt[2 * GQ_MAX_STAGES * GQ_MAX_PLANETS];
     for (int e = 0; e < nm; e++) kt[e] = gq_model_mesh_k(d->m, e, t * d->tscale);
+    if (!pht) {   /* between the step nodes: the phasors at t */
+        blk_tv(b, t, phw, NULL);
+        pht = phw;
+    }
     for (int g = 0; g < ngrp_out; g++) {
         int c = b->gcol[g];
-        double complex ph = b->g[g].src == LS_GROUP_TORQUE ? 0 : cexp(I * b->g[g].nu * d->w_in * t);
+        double complex ph = b->g[g].src == LS_GROUP_TORQUE ? 0 : pht[g];
         for (int e = 0; e < nm; e++) {
             const double *Se = S + (size_t)e * nc;
             double complex v;
@@ -433,9 +469,9 @@ static void blk_tv3(const blk *b, double t, double h, double complex *ph3, doubl
 {
     int ng = b->ng, nr2 = 2 * b->d->nrot;
     double h2 = 0.5 * h;
-    blk_tv(b->d, b->g, ng, t, ph3, rc3);
-    blk_tv(b->d, b->g, ng, t + h2, ph3 + ng, rc3 + nr2);
-    blk_tv(b->d, b->g, ng, t + h, ph3 + 2 * ng, rc3 + 2 * nr2);
+    blk_tv(b, t, ph3, rc3);
+    blk_tv(b, t + h2, ph3 + ng, rc3 + nr2);
+    blk_tv(b, t + h, ph3 + 2 * ng, rc3 + 2 * nr2);
 }
 
 /* RK4 with fixed steps over [0, np dt]: h = stride dt / substeps (substeps
@@ -458,15 +494,14 @@ GQ_HOT static void blk_march(blk *b, long np, int substeps, int sps, int stride,
     long nstep = np / stride / sps * substeps;
     size_t ns = (size_t)d->nm * b->nc;
     int nm = d->nm;
-    for (long s = 0; s <= nstep; s++) {
+    for (long s = 0; s < nstep; s++) {
         double t = s * h;
-        if (P && s % substeps == 0 && s < nstep) {
+        blk_tv3(b, t, h, ph3, rc3);
+        if (P && s % substeps == 0) {   /* a node: the phasors at t are the step's first */
             blk_project(b, Y, S0);
-            blk_record(b, s / substeps * sps, np / stride, t, S0, sign, P, ngrp_out);
+            blk_record(b, s / substeps * sps, np / stride, t, S0, sign, P, ngrp_out, ph3, NULL);
             if (sps > 1) blk_project(b, v, S0 + ns);   /* the rates at the node */
         }
-        if (s == nstep) break;
-        blk_tv3(b, t, h, ph3, rc3);
         blk_step(b, h, kqt + (size_t)s * 3 * nm, kv, Y, wk, ph3, rc3);
         if (P && sps > 1) {
             /* the samples inside the step: cubic Hermite of the projections */
@@ -479,7 +514,7 @@ GQ_HOT static void blk_march(blk *b, long np, int substeps, int sps, int stride,
                 double *Si = S1 + 2 * ns;
                 for (size_t a = 0; a < ns; a++)
                     Si[a] = h00 * S0[a] + h10 * S0[ns + a] + h01 * S1[a] + h11 * S1[ns + a];
-                blk_record(b, s * sps + j, np / stride, t + th * h, Si, sign, P, ngrp_out);
+                blk_record(b, s * sps + j, np / stride, t + th * h, Si, sign, P, ngrp_out, NULL, ph3);
             }
         }
     }
@@ -653,6 +688,7 @@ int gq_ls_floquet_basis_kt(const dyn *d, const gq_errors *e, const gq_kinematics
     if ((rc = make_groups(d, e, k, b))) goto nomem;
     int ng = b->ng, nf = 1 + 2 * (ng - 1);      /* forced columns */
     int *gcol1 = gq_calloc((size_t)ng, sizeof(int)), *gcol2 = gq_calloc((size_t)ng, sizeof(int));
+    int *gdup = gq_calloc((size_t)ng, sizeof(int));
     /* the blocks padded with zero columns to whole chunks of blk_rhs */
     int nc1 = (n2 + nf + BLK_W - 1) / BLK_W * BLK_W, nc2 = (nf + BLK_W - 1) / BLK_W * BLK_W;
     size_t N1 = (size_t)n2 * nc1;
@@ -671,8 +707,8 @@ int gq_ls_floquet_basis_kt(const dyn *d, const gq_errors *e, const gq_kinematics
     Y0 = gq_calloc((size_t)n2 * nc2, sizeof(double));
     Yst = blk_calloc((size_t)n2 * nc2);
     S0 = blk_calloc(5 * (size_t)nm * nc2);
-    if (!S0 || !gcol1 || !gcol2 || (!kq && !kqt) || !kv || !Y || !wk || !s || !b->mu || !b->P || !Z || !Zr || !ipiv || !ph || !Y0 || !Yst) {
-        free(gcol1); free(gcol2);
+    if (!S0 || !gcol1 || !gcol2 || !gdup || (!kq && !kqt) || !kv || !Y || !wk || !s || !b->mu || !b->P || !Z || !Zr || !ipiv || !ph || !Y0 || !Yst) {
+        free(gcol1); free(gcol2); free(gdup);
         goto nomem;
     }
     for (int g = 0, c = 0; g < ng; g++) {
@@ -682,14 +718,17 @@ int gq_ls_floquet_basis_kt(const dyn *d, const gq_errors *e, const gq_kinematics
     }
     /* pass 1: Phi (identity start) and the forced columns from rest */
     for (int r = 0; r < n2; r++) Y[(size_t)r * nc1 + r] = 1.0;
-    blk b1 = {d, n, nc1, n2, ng, b->g, gcol1, s, nc1, NULL, NULL, NULL};
+    int rdup[3 * GQ_MAX_STAGES];
+    blk_dups(d, b->g, ng, gdup, rdup);
+    blk b1 = {d, n, nc1, n2, ng, b->g, gcol1, s, nc1, NULL, NULL, NULL, gdup, rdup};
     b1.force = &b1;
     if (!kqt) {
         mesh_k_table(d, nstep, b->dt_s * stride * sps / sub, kq);
         kqt = kq;
     }
     if (!d->whole_block) {
-        if (blk_march_sliced(&b1, nstep, b->h_s, Y, kqt, kv, BLK_SLICE)) goto nomem;
+        if (blk_march_sliced(&b1, nstep, b->h_s, Y, kqt, kv, BLK_SLICE))
+            rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
     } else
         blk_march(&b1, np, sub, sps, stride, b->dt_s, Y, wk, kqt, kv, sign, NULL, 0, NULL, NULL, ph, rc3);
     /* periodic initial states: (mu I - Phi) Y0 = Yp(Tp) */
@@ -718,7 +757,7 @@ int gq_ls_floquet_basis_kt(const dyn *d, const gq_errors *e, const gq_kinematics
         /* pass 2: the steady states over [0, Tp], recorded */
         memcpy(Yst, Y0, sizeof(double) * (size_t)n2 * nc2);
         memset(s, 0, sizeof(double) * (size_t)nm * nc1);
-        blk b2 = {d, n, nc2, 0, ng, b->g, gcol2, s, nc2, NULL, NULL, NULL};
+        blk b2 = {d, n, nc2, 0, ng, b->g, gcol2, s, nc2, NULL, NULL, NULL, gdup, rdup};
         b2.force = &b2;
         blk_march(&b2, np, sub, sps, stride, b->dt_s, Yst, wk, kqt, kv, sign, b->P, ng, S0, S0 + 2 * (size_t)nm * nc2,
                   ph, rc3);
@@ -736,7 +775,7 @@ int gq_ls_floquet_basis_kt(const dyn *d, const gq_errors *e, const gq_kinematics
         b->n_rhs = 4 * b->n_steps;
         b->n_cols = n2 + 2 * nf;   /* the columns that carry the analysis (the padding left out) */
     }
-    free(gcol1); free(gcol2);
+    free(gcol1); free(gcol2); free(gdup);
     goto out;
 nomem:
     rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "loadshare_dynamic: out of memory");
