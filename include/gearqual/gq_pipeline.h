@@ -28,6 +28,11 @@ typedef struct gq_pipeline_opts {
     /* progress report per stage (may be NULL): fmt has one %s for a */
     void (*progress)(const char *fmt, const char *a, double seconds, void *user);
     void *progress_user;
+    /* the run's timeline (may be NULL): each stage, analysis and output file
+    ** as it ends, with its start and end in seconds from the run's start;
+    ** called from the analyses' threads too (the callee must be thread-safe) */
+    void (*span)(const char *what, double t0_s, double t1_s, void *user);
+    void *span_user;
 } gq_pipeline_opts;
 
 typedef struct gq_pipeline_summary {

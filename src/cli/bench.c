@@ -3,6 +3,7 @@
 ** stage, printed. Never a test: figures are measurements, not verdicts.
 */
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -95,6 +96,53 @@ static void on_stage(const char *fmt, const char *a, double s, void *user)
     stage_sum_s += s;
 }
 
+/* The timeline of the first package run (gq_pipeline_opts.span): each
+** stage, analysis and output file with its start and end. */
+typedef struct span_rec { char what[64]; double t0, t1; } span_rec;
+static span_rec g_spans[128];
+static int g_nspans;
+static pthread_mutex_t g_span_mu = PTHREAD_MUTEX_INITIALIZER;
+
+static void on_span(const char *what, double t0, double t1, void *user)
+{
+    (void)user;
+    pthread_mutex_lock(&g_span_mu);
+    if (g_nspans < (int)(sizeof g_spans / sizeof g_spans[0])) {
+        snprintf(g_spans[g_nspans].what, sizeof g_spans[0].what, "%s", what);
+        g_spans[g_nspans].t0 = t0;
+        g_spans[g_nspans].t1 = t1;
+        g_nspans++;
+    }
+    pthread_mutex_unlock(&g_span_mu);
+}
+
+static int by_start(const void *a, const void *b)
+{
+    const span_rec *p = a, *q = b;
+    return p->t0 < q->t0 ? -1 : p->t0 > q->t0 ? 1 : 0;
+}
+
+/* The timeline in start order; then what follows the analyses (the
+** stages after the last analysis ends, each on the critical path). */
+static void print_timeline(FILE *out, double wall)
+{
+    qsort(g_spans, (size_t)g_nspans, sizeof g_spans[0], by_start);
+    double checks = -1.0, an_end = 0.0;
+    for (int i = 0; i < g_nspans; i++) {
+        fprintf(out, "timeline   %-44s %8.3f .. %6.3f s  (%6.3f s)\n", g_spans[i].what, g_spans[i].t0, g_spans[i].t1,
+                g_spans[i].t1 - g_spans[i].t0);
+        if (!strcmp(g_spans[i].what, "checks")) checks = g_spans[i].t0;
+    }
+    for (int i = 0; i < g_nspans && checks >= 0.0; i++) {   /* the analyses: what ends before the checks */
+        const char *w = g_spans[i].what;
+        if (g_spans[i].t1 <= checks && strcmp(w, "read case") && strcmp(w, "build model") && strcmp(w, "figures ahead") &&
+            g_spans[i].t1 > an_end)
+            an_end = g_spans[i].t1;
+    }
+    if (an_end > 0.0)
+        fprintf(out, "timeline   after the last analysis ends                 %8.3f s of %.3f s wall\n", wall - an_end, wall);
+}
+
 static double cpu_now_s(void)
 {
     struct rusage ru;
@@ -141,6 +189,7 @@ int gq_cmd_bench(int argc, char **argv)
         o.command_line = "gearqual bench";
         o.progress = run == 0 ? on_stage : NULL;
         o.progress_user = out;
+        o.span = run == 0 ? on_span : NULL;
         gq_pipeline_summary s;
         gq_error err;
         gq_error_clear(&err);
@@ -152,7 +201,10 @@ int gq_cmd_bench(int argc, char **argv)
         double wall = gq_wall_s() - t0, cpu = cpu_now_s() - c0;
         fprintf(out, "pipeline   whole flagship evidence package, run %d         %8.3f s wall (user+sys cpu %.3f s)  "
                      "[target < 3 s on a 2-core reference machine]\n", run + 1, wall, cpu);
-        if (run == 0) wall1 = wall;
+        if (run == 0) {
+            wall1 = wall;
+            print_timeline(out, wall);
+        }
         if (!rc) {
             runs_ok++;
             if (wall < best_wall) { best_wall = wall; best_cpu = cpu; }

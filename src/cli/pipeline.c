@@ -60,6 +60,12 @@ static void progress(const gq_pipeline_opts *o, const char *fmt, const char *a, 
     if (o->progress) o->progress(fmt, a, t, o->progress_user);
 }
 
+/* A span of the run's timeline: from t0 (gq_wall_s) to now, as seconds from t_all. */
+static void span(const gq_pipeline_opts *o, const char *what, double t_all, double t0)
+{
+    if (o->span) o->span(what, t0 - t_all, gq_wall_s() - t_all, o->span_user);
+}
+
 static int selected(const char *only, const char *name)
 {
     if (!only || !only[0]) return 1;
@@ -370,6 +376,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     add_case_files(info, o->case_dir);
     snprintf(sum->case_name, sizeof sum->case_name, "%s", c->name);
     stage_time(info, "read case", t0);
+    span(o, "read case", t_all, t0);
     progress(o, "read case %s", c->name, gq_wall_s() - t0);
 
     /* ---- output folder: locked, checked and given a fresh package folder
@@ -383,6 +390,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     t0 = gq_wall_s();
     if ((rc = gq_model_build(c, &m, err))) goto done;
     stage_time(info, "build model", t0);
+    span(o, "build model", t_all, t0);
     progress(o, "model: %s", c->name, gq_wall_s() - t0);
 
     /* ---- analyses. No analysis reads another's results (each reads the case
@@ -427,6 +435,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
                 double ta = gq_wall_s();
                 arc[a] = gq_analyses[a]->run(c, m, cfg[a], priv[a], &aerr[a]);
                 at[a] = gq_wall_s() - ta;
+                span(o, gq_analyses[a]->name, t_all, ta);
                 #pragma omp atomic write
                 adone[a] = 1;
                 #pragma omp atomic update
@@ -440,6 +449,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
                 double t0a = gq_wall_s();
                 figures_ahead(fig_dir, c, m, x, priv, sel, na, &ast, fcache);
                 t_ahead = gq_wall_s() - t0a;
+                span(o, "figures ahead", t_all, t0a);
             }
         }
         pthread_cond_destroy(&ast.cv);
@@ -497,6 +507,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     sum->n_skip = k->n_skip;
     sum->n_error = k->n_error;
     stage_time(info, "checks", t0);
+    span(o, "checks", t_all, t0);
     progress(o, "checks %s", "", gq_wall_s() - t0);
 
     /* ---- requirements: computed value, FoS, margin, verdict (beside the checks) */
@@ -540,6 +551,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
         if (drc) { *err = dj.err; rc = drc; goto done; }
     }
     stage_time(info, "render", t0);
+    span(o, "render", t_all, t0);
     progress(o, "figures %s", "", gq_wall_s() - t0);
 
     /* results.json and junit.xml first, so that the report can quote the
@@ -547,15 +559,21 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     ** report) is quoted everywhere in the package. */
     info->total_time_s = gq_wall_s() - t_all;
     snprintf(path, sizeof path, "%s/results.json", staging);
+    t0 = gq_wall_s();
     if ((rc = gq_io_write_results_json_pre(path, c, res, k, rr, info, jpre, err))) goto done;
+    span(o, "results.json", t_all, t0);
     if (jpre && pthread_create(&jfree, NULL, free_json_main, jpre) == 0) {
         jfree_started = 1;
         jpre = NULL;
     }
     snprintf(path, sizeof path, "%s/junit.xml", staging);
+    t0 = gq_wall_s();
     if ((rc = gq_io_write_junit_req(path, c, k, rr, err))) goto done;
+    span(o, "junit.xml", t_all, t0);
+    t0 = gq_wall_s();
     if (!(memo = gq_manifest_memo_alloc())) { rc = gq_error_set(err, GQ_ENOMEM, NULL, 0, NULL, "out of memory"); goto done; }
     if ((rc = gq_io_manifest_digest_memo(staging, "report.pdf", memo, info->package_digest, err))) goto done;
+    span(o, "package digest", t_all, t0);
     {
         char day[16] = "";
         for (int i = 0, j = 0; info->date_utc[i] && info->date_utc[i] != 'T' && j < 15; i++)
@@ -568,10 +586,13 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     if ((rc = gq_report_write_pre(path, o->template_dir, c, m, res, k, rr, info, &figs, diff,
                                   diff ? &base_meta : NULL, rpre, err))) goto done;
     stage_time(info, "report", t0);
+    span(o, "report", t_all, t0);
     progress(o, "report %s", "", gq_wall_s() - t0);
 
+    t0 = gq_wall_s();
     if ((rc = gq_io_write_manifest_memo(staging, memo, err))) goto done;   /* hashes report.pdf, reuses the rest */
     rc = gq_pub_commit(pub, err); /* the one atomic step; unlocks */
+    span(o, "manifest, publish", t_all, t0);
     pub = NULL;
 
 done:
