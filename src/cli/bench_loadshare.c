@@ -5,6 +5,7 @@
 ** reference/xiao2018 (or, when it is absent, the format example
 ** tests/data/good/two_stage.ini). Prints; never part of a test.
 */
+#include <cblas.h>
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
@@ -170,6 +171,10 @@ done:
 
 int gq_bench_loadshare(FILE *out)
 {
+    /* one BLAS thread, as the run has (pipeline.c): with more, `bench
+    ** --loadshare` alone timed OpenBLAS's threads spinning in the bases' small
+    ** zgesv (about a tenth of the CPU) */
+    openblas_set_num_threads(1);
     if (access("reference/xiao2018/model.ini", R_OK) == 0)
         return gq_bench_loadshare_file(out, "reference/xiao2018/model.ini", "reference/xiao2018");
     fprintf(out, "loadshare: reference/xiao2018 not found; timing the format example instead\n");
