@@ -394,6 +394,31 @@ static int hermite_extremum(double x0, double v0, double x1, double v1, double h
     return 1;
 }
 
+/* Sample k of a reduction chunk (X, V rows k - k1): its time (the last one
+** at t_last), the step from the sample before, the rows, the bin's min and
+** max rows and the 4/27 h bound factor of pass 1 (both reductions). */
+typedef struct sample_at {
+    double t, hh, c427;
+    const double *x, *v;
+    double *mn, *mx;
+} sample_at;
+
+static inline sample_at sample_frame(const gq_sweep_out *o, const double *X, const double *V, int k, int k1,
+                                     int ns, double t0, double h, double t_last)
+{
+    sample_at f;
+    const int n = o->n;
+    f.t = k == ns - 1 ? t_last : t0 + (k + 1) * h;
+    f.hh = f.t - o->tl;
+    f.x = X + (size_t)(k - k1) * n;
+    f.v = V + (size_t)(k - k1) * n;
+    int b = bin_of(o, f.t);
+    f.mn = o->bin_min + (size_t)b * n;
+    f.mx = o->bin_max + (size_t)b * n;
+    f.c427 = 4.0 / 27.0 * f.hh * (1.0 + 1e-12);
+    return f;
+}
+
 /* reduce_part on AVX-512, 8 coordinates a vector (GCC's x86-64-v4 clones
 ** prefer 4): the same operations lane by lane (ordered comparisons, exact
 ** selects, no fused multiply-add), so the same bits; the coordinates past
@@ -408,11 +433,10 @@ static void reduce_part_512(gq_sweep_out *o, const double *X, const double *V, i
     double *restrict xl = o->xl, *restrict vl = o->vl, *restrict pk = o->peak_m, *restrict pt = o->peak_t_s;
     const __m512d one12 = _mm512_set1_pd(1.0 + 1e-12), zero = _mm512_setzero_pd(), sign = _mm512_set1_pd(-0.0);
     for (int k = k1; k < k2; k++) {
-        double t = k == ns - 1 ? t_last : t0 + (k + 1) * h, hh = t - o->tl;
-        const double *restrict x = X + (size_t)(k - k1) * n, *restrict v = V + (size_t)(k - k1) * n;
-        int b = bin_of(o, t);
-        double *restrict mn = o->bin_min + (size_t)b * n, *restrict mx = o->bin_max + (size_t)b * n;
-        const double c427 = 4.0 / 27.0 * hh * (1.0 + 1e-12);
+        sample_at f = sample_frame(o, X, V, k, k1, ns, t0, h, t_last);
+        const double t = f.t, hh = f.hh, c427 = f.c427;
+        const double *restrict x = f.x, *restrict v = f.v;
+        double *restrict mn = f.mn, *restrict mx = f.mx;
         const __m512d C427 = _mm512_set1_pd(c427), T = _mm512_set1_pd(t);
         for (int i0 = 0; i0 < n8; i0 += 8) {
             const __m512d X1 = _mm512_loadu_pd(x + i0), V1 = _mm512_loadu_pd(v + i0), XL = _mm512_loadu_pd(xl + i0),
@@ -516,11 +540,10 @@ static void reduce_part(gq_sweep_out *o, const double *X, const double *V, int k
            *restrict pt = o->peak_t_s;
     enum { MAXC = 64 }; /* coordinates per candidate mask */
     for (int k = k1; k < k2; k++) {
-        double t = k == ns - 1 ? t_last : t0 + (k + 1) * h, hh = t - o->tl;
-        const double *restrict x = X + (size_t)(k - k1) * n, *restrict v = V + (size_t)(k - k1) * n;
-        int b = bin_of(o, t);
-        double *restrict mn = o->bin_min + (size_t)b * n, *restrict mx = o->bin_max + (size_t)b * n;
-        const double c427 = 4.0 / 27.0 * hh * (1.0 + 1e-12);
+        sample_at f = sample_frame(o, X, V, k, k1, ns, t0, h, t_last);
+        const double t = f.t, hh = f.hh, c427 = f.c427;
+        const double *restrict x = f.x, *restrict v = f.v;
+        double *restrict mn = f.mn, *restrict mx = f.mx;
         for (int i0 = 0; i0 < n; i0 += MAXC) {
             int i1 = i0 + MAXC < n ? i0 + MAXC : n;
             uint64_t cm = 0; /* bit i - i0: coordinate i is a candidate */

@@ -184,6 +184,23 @@ END_TEST
 ** outputs agree to rounding of the full sum; a selection of rows (9: a
 ** whole granule and one row, in another order) gives the same bits for each
 ** row as the full product. */
+/* Two interleaved chains (i % 2) in K (n x n, column-major): springs
+** k0 (1 + 0.3 i) between i and i + 2 and to the ground at each chain's
+** first mass. */
+static void two_chains(int n, double k0, double *K)
+{
+    for (int i = 0; i < n; i++) {
+        double k = k0 * (1.0 + 0.3 * i);
+        if (i < 2) K[i + n * i] += k;
+        if (i + 2 < n) {
+            K[i + n * i] += k;
+            K[(i + 2) + n * (i + 2)] += k;
+            K[i + n * (i + 2)] -= k;
+            K[(i + 2) + n * i] -= k;
+        }
+    }
+}
+
 START_TEST(test_lti_product_dense)
 {
     enum { N = 13, NS = 203 };
@@ -194,16 +211,7 @@ START_TEST(test_lti_product_dense)
         x0[i] = 1e-4 * sin(1.0 + i);
         v0[i] = 1e-2 * cos(2.0 + 3.0 * i);
     }
-    for (int i = 0; i < N; i++) { /* chain i % 2: springs between i and i + 2 and to the ground at its first mass */
-        double k = 1e5 * (1.0 + 0.3 * i);
-        if (i < 2) K[i + N * i] += k;
-        if (i + 2 < N) {
-            K[i + N * i] += k;
-            K[(i + 2) + N * (i + 2)] += k;
-            K[i + N * (i + 2)] -= k;
-            K[(i + 2) + N * i] -= k;
-        }
-    }
+    two_chains(N, 1e5, K);
     gq_damping d = modal_damping(0.02);
     gq_error err;
     gq_lti *s = gq_lti_alloc(N, M, K, &d, r, &err);
@@ -648,6 +656,23 @@ static void plain_note(int n, int nbins, double t_end, double *mn, double *mx, d
 ** outputs one chain alone (gq_lti_select: one mode pattern, no regrouping),
 ** and of the reduction's generic loops (13 coordinates: one vector of 8 and
 ** 5 one by one in the AVX-512 form). */
+/* A 2 %-damped LTI system (M, K, r) and a short acceleration sweep from
+** 10 Hz to f1_hz with its grid at 16 samples a cycle: the set-up of the
+** reduction tests. */
+static gq_lti *sweep_fixture(int n, const double *M, const double *K, const double *r, double f1_hz,
+                             gq_sweep_profile *p, gq_sweep_grid **g)
+{
+    gq_error err;
+    short_profile(p, GQ_SWEEP_ACCEL, GQ_G0, 10.0, f1_hz);
+    ck_assert_int_eq(gq_sweep_profile_init(p, &err), GQ_OK);
+    gq_damping d = modal_damping(0.02);
+    *g = NULL;
+    ck_assert_int_eq(gq_sweep_grid_build(p, 16.0, g, &err), GQ_OK);
+    gq_lti *s = gq_lti_alloc(n, M, K, &d, r, &err);
+    ck_assert_ptr_nonnull(s);
+    return s;
+}
+
 START_TEST(test_sweep_lti_grouped_rows)
 {
     enum { N = 13, NB = 30 };
@@ -655,24 +680,12 @@ START_TEST(test_sweep_lti_grouped_rows)
     for (int i = 0; i < N; i++) {
         M[i + N * i] = 1.0 + 0.1 * i;
         r[i] = 1.0;
-        double k = 4e5 * (1.0 + 0.3 * i);
-        if (i < 2) K[i + N * i] += k;
-        if (i + 2 < N) {
-            K[i + N * i] += k;
-            K[(i + 2) + N * (i + 2)] += k;
-            K[i + N * (i + 2)] -= k;
-            K[(i + 2) + N * i] -= k;
-        }
     }
+    two_chains(N, 4e5, K);
     gq_sweep_profile p;
-    short_profile(&p, GQ_SWEEP_ACCEL, GQ_G0, 10.0, 200.0);
-    gq_error err;
-    ck_assert_int_eq(gq_sweep_profile_init(&p, &err), GQ_OK);
-    gq_damping d = modal_damping(0.02);
     gq_sweep_grid *g = NULL;
-    ck_assert_int_eq(gq_sweep_grid_build(&p, 16.0, &g, &err), GQ_OK);
-    gq_lti *s = gq_lti_alloc(N, M, K, &d, r, &err);
-    ck_assert_ptr_nonnull(s);
+    gq_error err;
+    gq_lti *s = sweep_fixture(N, M, K, r, 200.0, &p, &g);
     const int *rows = gq_lti_grouped_rows(s);
     int moved = 0;
     for (int q = 0; q < N; q++) moved |= rows[q] != q;
@@ -747,14 +760,9 @@ START_TEST(test_sweep_reduction_plain)
     double M[9], K[9], r[N] = { 1, 1, 1 };
     chain3(M, K);
     gq_sweep_profile p;
-    short_profile(&p, GQ_SWEEP_ACCEL, GQ_G0, 10.0, 320.0);
-    gq_error err;
-    ck_assert_int_eq(gq_sweep_profile_init(&p, &err), GQ_OK);
-    gq_damping d = modal_damping(0.02);
     gq_sweep_grid *g = NULL;
-    ck_assert_int_eq(gq_sweep_grid_build(&p, 16.0, &g, &err), GQ_OK);
-    gq_lti *s = gq_lti_alloc(N, M, K, &d, r, &err);
-    ck_assert_ptr_nonnull(s);
+    gq_error err;
+    gq_lti *s = sweep_fixture(N, M, K, r, 320.0, &p, &g);
     gq_sweep_out *o = gq_sweep_out_alloc(N, NB, p.t_end_s, &err);
     ck_assert_int_eq(gq_sweep_run_lti(&p, g, s, o, &err), GQ_OK);
     /* the plain loop */
