@@ -66,6 +66,13 @@ static void span(const gq_pipeline_opts *o, const char *what, double t_all, doub
     if (o->span) o->span(what, t0 - t_all, gq_wall_s() - t_all, o->span_user);
 }
 
+/* A stage ended: its time for the provenance appendix and its span of the timeline. */
+static void stage_done(const gq_pipeline_opts *o, gq_run_info *info, const char *name, double t_all, double t0)
+{
+    stage_time(info, name, t0);
+    span(o, name, t_all, t0);
+}
+
 static int selected(const char *only, const char *name)
 {
     if (!only || !only[0]) return 1;
@@ -375,8 +382,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     if ((rc = gq_review_parse(fini, tini, x, &review, err))) goto done;
     add_case_files(info, o->case_dir);
     snprintf(sum->case_name, sizeof sum->case_name, "%s", c->name);
-    stage_time(info, "read case", t0);
-    span(o, "read case", t_all, t0);
+    stage_done(o, info, "read case", t_all, t0);
     progress(o, "read case %s", c->name, gq_wall_s() - t0);
 
     /* ---- output folder: locked, checked and given a fresh package folder
@@ -389,8 +395,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     /* ---- model */
     t0 = gq_wall_s();
     if ((rc = gq_model_build(c, &m, err))) goto done;
-    stage_time(info, "build model", t0);
-    span(o, "build model", t_all, t0);
+    stage_done(o, info, "build model", t_all, t0);
     progress(o, "model: %s", c->name, gq_wall_s() - t0);
 
     /* ---- analyses. No analysis reads another's results (each reads the case
@@ -506,8 +511,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     sum->n_fail = k->n_fail;
     sum->n_skip = k->n_skip;
     sum->n_error = k->n_error;
-    stage_time(info, "checks", t0);
-    span(o, "checks", t_all, t0);
+    stage_done(o, info, "checks", t_all, t0);
     progress(o, "checks %s", "", gq_wall_s() - t0);
 
     /* ---- requirements: computed value, FoS, margin, verdict (beside the checks) */
@@ -550,8 +554,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
         if (rc) goto done;
         if (drc) { *err = dj.err; rc = drc; goto done; }
     }
-    stage_time(info, "render", t0);
-    span(o, "render", t_all, t0);
+    stage_done(o, info, "render", t_all, t0);
     progress(o, "figures %s", "", gq_wall_s() - t0);
 
     /* results.json and junit.xml first, so that the report can quote the
@@ -585,8 +588,7 @@ int gq_pipeline_run(const gq_pipeline_opts *o, gq_pipeline_summary *sum, gq_erro
     snprintf(path, sizeof path, "%s/report.pdf", staging);
     if ((rc = gq_report_write_pre(path, o->template_dir, c, m, res, k, rr, info, &figs, diff,
                                   diff ? &base_meta : NULL, rpre, err))) goto done;
-    stage_time(info, "report", t0);
-    span(o, "report", t_all, t0);
+    stage_done(o, info, "report", t_all, t0);
     progress(o, "report %s", "", gq_wall_s() - t0);
 
     t0 = gq_wall_s();

@@ -124,24 +124,28 @@ static int same_time(struct timespec a, struct timespec b)
     return a.tv_sec == b.tv_sec && a.tv_nsec == b.tv_nsec;
 }
 
+/* The memo's entry of rel, or NULL. */
+static memo_entry *memo_entry_of(const gq_manifest_memo *m, const char *rel)
+{
+    for (int i = 0; m && i < m->n; i++)
+        if (strcmp(m->e[i].rel, rel) == 0) return &m->e[i];
+    return NULL;
+}
+
 /* The memo's digest of rel when the file is still what it was then, or NULL. */
 static const memo_entry *memo_find(const gq_manifest_memo *m, const char *rel, const struct stat *st)
 {
-    for (int i = 0; m && i < m->n; i++) {
-        const memo_entry *e = &m->e[i];
-        if (strcmp(e->rel, rel) != 0) continue;
-        return e->dev == st->st_dev && e->ino == st->st_ino && e->size == st->st_size &&
-               same_time(e->mtime, st->st_mtim) && same_time(e->ctime, st->st_ctim) ? e : NULL;
-    }
-    return NULL;
+    const memo_entry *e = memo_entry_of(m, rel);
+    return e && e->dev == st->st_dev && e->ino == st->st_ino && e->size == st->st_size &&
+                   same_time(e->mtime, st->st_mtim) && same_time(e->ctime, st->st_ctim)
+               ? e
+               : NULL;
 }
 
 /* Remember (or update) the digest of rel; a failed allocation only loses it. */
 static void memo_put(gq_manifest_memo *m, const char *rel, const struct stat *st, const char *hex)
 {
-    memo_entry *e = NULL;
-    for (int i = 0; i < m->n && !e; i++)
-        if (!strcmp(m->e[i].rel, rel)) e = &m->e[i];
+    memo_entry *e = memo_entry_of(m, rel);
     if (!e) {
         if (m->n == m->cap) {
             int nc = m->cap ? 2 * m->cap : 64;
