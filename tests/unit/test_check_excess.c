@@ -31,13 +31,17 @@ static gq_expected *parse(const char *text, int expect_rc, gq_error *err)
     return x;
 }
 
-static const char *LSC =
-    "[lsc]\n"
-    "kind = scalar\n"
-    "quantity = ls.s2_max\n"
-    "value = 1.0091\n"
-    "excess_over = 1\n"
+/* The load-sharing check of these tests: 1.0091 with 20 % of its excess. */
+#define LSC_HEAD                 \
+    "[lsc]\n"                    \
+    "kind = scalar\n"            \
+    "quantity = ls.s2_max\n"     \
+    "value = 1.0091\n"           \
+    "excess_over = 1\n"          \
     "rel_tol = 0.2\n"
+
+static const char *LSC =
+    LSC_HEAD
     "source = test\n"
     "[old]\n"
     "kind = scalar\n"
@@ -246,12 +250,7 @@ END_TEST
 /* judge = reachable: the verdict on the model class. Reference 1.0091 with
 ** 20 % of its excess: the band [1.00728, 1.01092]. */
 static const char *JUDGED =
-    "[lsc]\n"
-    "kind = scalar\n"
-    "quantity = ls.s2_max\n"
-    "value = 1.0091\n"
-    "excess_over = 1\n"
-    "rel_tol = 0.2\n"
+    LSC_HEAD
     "judge = reachable\n"
     "source = test\n";
 

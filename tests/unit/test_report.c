@@ -824,6 +824,58 @@ static gq_results *copy_results(const gq_results *src, const char *skip, const c
     return d;
 }
 
+/* Two renders give the same figures (fa.n == fb.n checked by the caller):
+** ids and captions, PNG and CSV bytes, vector PDFs but cairo's time stamp. */
+static void expect_same_figures(const gq_figures *fa, const gq_figures *fb)
+{
+    for (int i = 0; i < fa->n; i++) {
+        const gq_figure *a = &fa->f[i], *b = &fb->f[i];
+        ck_assert_str_eq(a->id, b->id);
+        ck_assert_str_eq(a->caption, b->caption);
+        ck_assert_msg(same_file(a->png_path, b->png_path), "%s: PNG differs from a plain run", a->id);
+        if (a->kind == GQ_FIG_PLOT) {
+            ck_assert_msg(same_file(a->csv_path, b->csv_path), "%s: CSV differs", a->id);
+            ck_assert_msg(same_pdf_but_date(a->vec_path, b->vec_path), "%s: PDF differs", a->id);
+        }
+    }
+}
+
+/* The hand-made run of the drawing-ahead tests: its final results r and
+** checks k, a partial run (part: one value missing, one with other data;
+** kp: without the last check, the MAC check), an empty figure cache and
+** the two figure folders (drawn ahead, plain). */
+typedef struct ahead_fx {
+    gq_case *c;
+    gq_results *r, *part;
+    gq_checks *k, kp;
+    gq_figcache *fc;
+    char d1[512], d2[512];
+} ahead_fx;
+
+static void ahead_fx_init(ahead_fx *f, const char *ahead_dir, const char *plain_dir)
+{
+    f->c = hand_case();
+    f->r = hand_results();
+    f->k = hand_checks();
+    f->part = copy_results(f->r, "loadshare_static.s1_omega", "random.s1_psd");
+    f->kp = *f->k;
+    f->kp.n = f->k->n - 1;
+    tpath(f->d1, sizeof f->d1, ahead_dir);
+    tpath(f->d2, sizeof f->d2, plain_dir);
+    f->fc = gq_figcache_alloc();
+    ck_assert_ptr_nonnull(f->fc);
+}
+
+static void ahead_fx_free(ahead_fx *f)
+{
+    gq_figcache_free(f->fc);
+    gq_results_free(f->part);
+    gq_results_free(f->r);
+    free(f->k->c);
+    free(f->k);
+    free(f->c);
+}
+
 static int stop_after_two(void *user)
 {
     int *calls = user;
@@ -840,22 +892,18 @@ START_TEST(test_figures_drawn_ahead)
 {
     gq_error err;
     gq_error_clear(&err);
-    gq_case *c = hand_case();
-    gq_results *r = hand_results();
-    gq_checks *k = hand_checks();
-    gq_results *part = copy_results(r, "loadshare_static.s1_omega", "random.s1_psd");
+    ahead_fx fx;
+    ahead_fx_init(&fx, "figs_ahead", "figs_plain");
+    gq_case *c = fx.c;
+    gq_results *r = fx.r, *part = fx.part;
+    gq_checks *k = fx.k, kp = fx.kp;
+    gq_figcache *fc = fx.fc;
+    const char *d1 = fx.d1, *d2 = fx.d2;
     double ex[16 * 2];
     for (int i = 0; i < 16; i++) { ex[2 * i] = i; ex[2 * i + 1] = sin(0.3 * i); }
     const char *exc[2] = {"t [s]", "q [m]"};
     ck_assert_int_eq(gq_results_put(part, "sweep.only_ahead", "m", "a curve of the partial run", 16, 2, ex, exc,
                                     NULL, &err), GQ_OK);
-    gq_checks kp = *k;
-    kp.n = k->n - 1;   /* without the last check (the MAC check) */
-    char d1[512], d2[512];
-    tpath(d1, sizeof d1, "figs_ahead");
-    tpath(d2, sizeof d2, "figs_plain");
-    gq_figcache *fc = gq_figcache_alloc();
-    ck_assert_ptr_nonnull(fc);
     int calls = 0;
     ck_assert_int_eq(gq_render_figures_ahead(d1, c, NULL, part, &kp, fc, stop_after_two, &calls, &err), GQ_OK);
     ck_assert_int_eq(gq_figcache_count(fc), 2);          /* stopped after two figures */
@@ -875,16 +923,7 @@ START_TEST(test_figures_drawn_ahead)
     ck_assert_int_lt(fa.n_reused, fa.n);                  /* the changed ones were drawn again */
     ck_assert_int_eq(fb.n_reused, 0);
     ck_assert_int_eq(fa.n, fb.n);
-    for (int i = 0; i < fa.n; i++) {
-        const gq_figure *a = &fa.f[i], *b = &fb.f[i];
-        ck_assert_str_eq(a->id, b->id);
-        ck_assert_str_eq(a->caption, b->caption);
-        ck_assert_msg(same_file(a->png_path, b->png_path), "%s: PNG differs from a plain run", a->id);
-        if (a->kind == GQ_FIG_PLOT) {
-            ck_assert_msg(same_file(a->csv_path, b->csv_path), "%s: CSV differs", a->id);
-            ck_assert_msg(same_pdf_but_date(a->vec_path, b->vec_path), "%s: PDF differs", a->id);
-        }
-    }
+    expect_same_figures(&fa, &fb);
     /* the same file names in both folders */
     char cmd[1400], o1[8192], o2[8192];
     snprintf(cmd, sizeof cmd, "ls %s", d1);
@@ -894,13 +933,8 @@ START_TEST(test_figures_drawn_ahead)
     ck_assert_str_eq(o1, o2);
     gq_figures_free_contents(&fa);
     gq_figures_free_contents(&fb);
-    gq_figcache_free(fc);
     gq_figcache_free(NULL);
-    gq_results_free(part);
-    gq_results_free(r);
-    free(k->c);
-    free(k);
-    free(c);
+    ahead_fx_free(&fx);
 }
 END_TEST
 
@@ -913,17 +947,13 @@ START_TEST(test_figures_drawn_ahead_again)
 {
     gq_error err;
     gq_error_clear(&err);
-    gq_case *c = hand_case();
-    gq_results *r = hand_results();
-    gq_checks *k = hand_checks();
-    gq_results *part = copy_results(r, "loadshare_static.s1_omega", "random.s1_psd");
-    gq_checks kp = *k;
-    kp.n = k->n - 1;
-    char d1[512], d2[512];
-    tpath(d1, sizeof d1, "figs_ahead_again");
-    tpath(d2, sizeof d2, "figs_plain_again");
-    gq_figcache *fc = gq_figcache_alloc();
-    ck_assert_ptr_nonnull(fc);
+    ahead_fx fx;
+    ahead_fx_init(&fx, "figs_ahead_again", "figs_plain_again");
+    gq_case *c = fx.c;
+    gq_results *r = fx.r, *part = fx.part;
+    gq_checks *k = fx.k, kp = fx.kp;
+    gq_figcache *fc = fx.fc;
+    const char *d1 = fx.d1, *d2 = fx.d2;
     ck_assert_int_eq(gq_render_figures_ahead(d1, c, NULL, part, &kp, fc, NULL, NULL, &err), GQ_OK);
     int n1 = gq_figcache_count(fc);
     ck_assert_int_gt(n1, 6);
@@ -942,23 +972,10 @@ START_TEST(test_figures_drawn_ahead_again)
     ck_assert_int_eq(fa.n, n2);
     ck_assert_int_eq(fa.n_reused, fa.n);                  /* all drawn ahead, the last time from the final data */
     ck_assert_int_eq(fa.n, fb.n);
-    for (int i = 0; i < fa.n; i++) {
-        const gq_figure *a = &fa.f[i], *b = &fb.f[i];
-        ck_assert_str_eq(a->id, b->id);
-        ck_assert_msg(same_file(a->png_path, b->png_path), "%s: PNG differs from a plain run", a->id);
-        if (a->kind == GQ_FIG_PLOT) {
-            ck_assert_msg(same_file(a->csv_path, b->csv_path), "%s: CSV differs", a->id);
-            ck_assert_msg(same_pdf_but_date(a->vec_path, b->vec_path), "%s: PDF differs", a->id);
-        }
-    }
+    expect_same_figures(&fa, &fb);
     gq_figures_free_contents(&fa);
     gq_figures_free_contents(&fb);
-    gq_figcache_free(fc);
-    gq_results_free(part);
-    gq_results_free(r);
-    free(k->c);
-    free(k);
-    free(c);
+    ahead_fx_free(&fx);
 }
 END_TEST
 
